@@ -12,7 +12,8 @@ from .elements import ContactElements
 from .errors import InputError, require
 from .geometry import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
-from .raycast import make_engine, probe
+from .clearance import CLEARANCE_MM, predict
+from .raycast import Probe, make_engine, probe
 from .transforms import axis_angle_matrix
 
 FREE_DOFS = ('si', 'vv', 'ml')
@@ -64,6 +65,9 @@ class FrameResult:
     free_dofs: np.ndarray | None = None
     """Load mode: the solved free DOFs (si, vv, ml as requested; mm, rad) from the prescribed pose."""
     load_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
+    rays: Probe | None = None
+    """Load mode: every element's last ray, where the next frame's solve starts from. Elements not
+    cast at this pose (provably clear of contact) keep their last ray's values in the arrays above."""
 
     @property
     def axial_force_n(self) -> float:
@@ -149,7 +153,8 @@ class ContactPair:
     # ------------------------------------------------------------ load mode
 
     def solve_load(self, pose: np.ndarray, axial_force_n: float, free=('si',), medial_fraction=None,
-                   tolerance: float = 1e-4, max_iterations: int = 60, start=None) -> FrameResult:
+                   tolerance: float = 1e-4, max_iterations: int = 60, start=None,
+                   rays: Probe | None = None) -> FrameResult:
         """Load mode: the free DOFs balance the applied load, the others stay as prescribed.
 
         si: translation along the casting's mean normal so the axial contact force equals the
@@ -169,7 +174,7 @@ class ContactPair:
         if medial_fraction is not None:
             require(0 < medial_fraction < 1, f'medial fraction must lie in (0, 1), got {medial_fraction}')
         solver = _LoadSolver(self, pose, axial_force_n, free, medial_fraction)
-        return solver.run(tolerance, max_iterations, start)
+        return solver.run(tolerance, max_iterations, start, rays)
 
 
 def check_pose(pose: np.ndarray) -> None:
@@ -198,7 +203,9 @@ class _LoadSolver:
             self.ml_axis = medial
             self.ap_axis = np.cross(medial, self.axis)
         self.centre = e.centres_mm.T @ e.areas_mm2 / e.areas_mm2.sum()
+        self.ray_origins = e.centres_mm - pair.reach_mm * e.normals
         self.medial_mask = e.compartment == 1
+        self.compartments = [e.compartment == code for code in np.unique(e.compartment)]
         self.axial_weight = e.areas_mm2 * (e.normals @ self.axis)
         self.ml_weight = e.areas_mm2 * (e.normals @ self.ml_axis) if medial is not None else None
         self.weights, self.targets = self._balance_weights()
@@ -213,10 +220,11 @@ class _LoadSolver:
             shift[:3, 3] += values['ml'] * self.ml_axis
         return shift @ self.pose0
 
-    def jacobian(self, found, rows=slice(None)) -> np.ndarray:
-        """d(interpenetration)/dq per element (of `rows`), zero where the ray found no target."""
+    def jacobian(self, target_normals, hit, rows) -> np.ndarray:
+        """d(interpenetration)/dq of the elements `rows` (their target normals, casting frame), zero
+        where the ray found no target."""
         e = self.pair.elements
-        m, normals, centres, hit = found.target_normals[rows], e.normals[rows], e.centres_mm[rows], found.hit[rows]
+        m, normals, centres = target_normals, e.normals[rows], e.centres_mm[rows]
         mn = np.where(hit, np.einsum('ij,ij->i', m, normals), -1.0)
         columns = []
         for dof in self.free:
@@ -254,61 +262,82 @@ class _LoadSolver:
     def scale(self) -> np.ndarray:
         return np.array([max(self.force, 1.0)] * len(self.free))
 
-    def run(self, tolerance, max_iterations, start=None) -> FrameResult:
+    def run(self, tolerance, max_iterations, start=None, rays=None) -> FrameResult:
         """start: free DOFs to begin from (the previous frame's, which are usually close).
 
-        Re-casts after the first cover only the elements within CANDIDATE_GAP_MM of contact; the
-        others keep their last values, and everything is cast again once the predicted change of
-        their interpenetration could reach half that gap, so none of them can be in contact unseen.
+        rays: the previous frame's rays. With them, each cast covers only the elements whose
+        interpenetration bound (knee_wear_core.clearance) comes within CLEARANCE_MM of contact;
+        without them, the first cast covers every element. Only elements cast and near contact
+        form the linear model.
         """
         pair = self.pair
         q = np.zeros(len(self.free)) if start is None else np.asarray(start, float).copy()
         require(q.shape == (len(self.free),), f'load-mode start needs {len(self.free)} values, got {q.shape}')
-        found, rows, drift, far_jac = None, None, None, None
+        found = None if rays is None else rays.copy()
         for iteration in range(1, max_iterations + 1):
-            found = self._cast(q, found, rows)
-            if rows is None:
-                if not np.any(found.hit):
-                    raise InputError(f'surfaces {pair.casting.name} and {pair.target.name} do not face each other '
-                                     'along any element normal; check the pose and the mesh normals')
-                rows, far = self._candidates(found)
-                far_jac, drift = self.jacobian(found, far), np.zeros(len(far))
+            found, rows = self._cast(self.pose_at(q), found)
             d0 = found.interpenetration_mm[rows]
             h, delta = pair.layer(found.target_face[rows], rows)
             p, _ = pressure_mpa(pair.law, pair.material, d0, h, delta)
             r = p @ self.weights[rows] - self.targets
             if np.all(np.abs(r) <= tolerance * self.scale()):
                 return self._finish(q, found, rows, p, iteration)
-            step = self._trust(self._linear_step(d0, self.jacobian(found, rows), h, delta, rows))
-            q = q + step
-            drift += np.abs(far_jac @ step)
-            if len(drift) and drift.max() > self.CANDIDATE_GAP_MM / 2:
-                rows = None  # cast everything again
+            jac = self.jacobian(found.target_normals[rows], found.hit[rows], rows)
+            q = q + self._trust(self._linear_step(d0, jac, h, delta, rows))
         raise InputError(f'load mode did not balance {self.force:.6g} N within {max_iterations} iterations '
                          f'(residuals {r.tolist()}); the free DOFs {self.free} cannot carry this load at this pose')
 
+    def _predict(self, pose, last):
+        return predict(last, self.pair.elements.normals, self.ray_origins, self.pair.engine, pose, self.pair.reach_mm)
+
     def _finish(self, q, found, rows, p_rows, iteration) -> FrameResult:
-        """The frame's result over all elements: the far ones carry no pressure by construction."""
+        """The frame's result over all elements: the uncast ones carry no pressure, by their bound."""
         h, delta = self.pair.layer(found.target_face)
         p = np.zeros(len(self.pair.elements))
         p[rows] = p_rows
         result = self.pair._result(self.pose_at(q), found, p, h, delta, iteration)
-        result.free_dofs = q
+        result.free_dofs, result.rays = q, found
         return result
 
-    def _candidates(self, found) -> tuple[np.ndarray, np.ndarray]:
-        """Rows near contact (re-cast each iteration) and the far rest."""
-        _, delta = self.pair.layer(found.target_face)
-        near = np.isfinite(found.interpenetration_mm) & (found.interpenetration_mm - delta > -self.CANDIDATE_GAP_MM)
-        return np.flatnonzero(near), np.flatnonzero(~near)
+    def _cast(self, pose, found):
+        """(rays at pose, the elements cast there that are near contact: the linear model's rows).
 
-    def _cast(self, q, previous, rows):
-        pair = self.pair
-        pose = self.pose_at(q)
-        if rows is None:
-            return probe(pair.elements.centres_mm, pair.elements.normals, pair.engine, pose, pair.reach_mm)
-        part = probe(pair.elements.centres_mm[rows], pair.elements.normals[rows], pair.engine, pose, pair.reach_mm)
-        return previous.replaced(rows, part)
+        found: the rays so far, updated in place. Every element is cast without them, or when
+        no element cast had a target.
+        """
+        pair, e = self.pair, self.pair.elements
+        if found is not None:
+            clear = self._predict(pose, found).bound_mm - e.damage_mm  # target damage only adds clearance
+            cast = np.flatnonzero(clear > self._threshold(clear, self.compartments))
+            found.update(cast, probe(e.centres_mm[cast], e.normals[cast], pair.engine, pose, pair.reach_mm))
+            near = self._near(found, cast)
+            if len(near):
+                return found, near
+        found = probe(e.centres_mm, e.normals, pair.engine, pose, pair.reach_mm)
+        if not np.any(found.hit):
+            raise InputError(f'surfaces {pair.casting.name} and {pair.target.name} do not face each other '
+                             'along any element normal; check the pose and the mesh normals')
+        return found, self._near(found, np.arange(len(e)))
+
+    def _near(self, found, cast) -> np.ndarray:
+        d = found.interpenetration_mm[cast]
+        _, delta = self.pair.layer(found.target_face[cast], cast)
+        overlap = np.where(np.isfinite(d), d - delta, -np.inf)
+        return cast[overlap > self._threshold(overlap, [mask[cast] for mask in self.compartments])]
+
+    def _threshold(self, overlap, compartments) -> np.ndarray:
+        """Overlap (mm, d - delta) above which an element is near contact: -CLEARANCE_MM, or in a
+        compartment lifted off (its nearest element not touching) CLEARANCE_MM below its nearest,
+        so the solve always sees where each compartment would touch first.
+
+        compartments: one mask per compartment over the elements of `overlap`."""
+        threshold = np.full(len(overlap), -self.CLEARANCE_MM)
+        finite = np.isfinite(overlap)
+        for mine in compartments:
+            top = overlap[mine & finite].max(initial=-np.inf)
+            if np.isfinite(top) and top < 0:
+                threshold[mine] = top - self.CLEARANCE_MM
+        return threshold
 
     TRUST = {'si': 0.5, 'vv': np.radians(1.0), 'ml': 0.5}
     """Largest change of each free DOF per re-cast (mm, rad): the linear model of d(q) is only
@@ -318,14 +347,12 @@ class _LoadSolver:
         limits = np.array([self.TRUST[dof] for dof in self.free])
         return step / max(1.0, float(np.max(np.abs(step) / limits)))
 
-    CANDIDATE_GAP_MM = 2.0
-    """The linear model keeps only elements closer than this to contact: one trusted step cannot
-    close a wider gap, so the rest cannot carry load before the next re-cast checks them all."""
+    CLEARANCE_MM = CLEARANCE_MM
 
     def _linear_step(self, d0, jac, h, delta, index) -> np.ndarray:
         """Solve the balance on the linearised interpenetration d0 + J dq by damped Newton.
 
-        The arrays hold the elements `index`; those nearest contact take part."""
+        The arrays hold the elements `index`, those near contact."""
         pair = self.pair
         finite = np.isfinite(d0)
         dq = np.zeros(jac.shape[1])
@@ -333,9 +360,7 @@ class _LoadSolver:
             return dq
         p0, _ = pressure_mpa(pair.law, pair.material, d0, h, delta)
         overloaded = p0 @ self.axial_weight[index] > 2 * self.force  # e.g. a nominal pose millimetres deep
-        local = np.flatnonzero(finite & (d0 - delta > -self.CANDIDATE_GAP_MM))
-        if len(local) == 0 or overloaded:
-            local = np.flatnonzero(finite)
+        local = np.flatnonzero(finite)
         d0, jac, h, delta, rows = d0[local], jac[local], h[local], delta[local], index[local]
         gap = d0 - delta
         if overloaded or not np.any(gap > 0):  # restart from light contact
@@ -366,7 +391,7 @@ class _LoadSolver:
         gap = gap + jac @ dq
         medial = self.medial_mask[rows]
         sides = [np.flatnonzero(medial), np.flatnonzero(~medial)]
-        if all(np.any(gap[side] > 0) for side in sides):
+        if any(len(side) == 0 for side in sides) or all(np.any(gap[side] > 0) for side in sides):
             return dq
         rows = [side[np.argmax(gap[side])] for side in sides]
         columns = [0, self.free.index('vv')]

@@ -104,9 +104,11 @@ class Joint:
     def run_cycle_with_results(self, cycle: Cycle) -> tuple[dict[str, SurfaceFrames], dict[str, list[FrameResult]]]:
         """run_cycle, also keeping each frame's FrameResult (resultants, solved pose) per surface."""
         results = {s.name: [] for s in self.surfaces}
+        rays = None
         for i in range(len(cycle)):
             previous = results[self.primary.name][-1] if i else None
-            result = self._primary_frame(cycle, i, previous)
+            result = self._primary_frame(cycle, i, previous, rays)
+            rays, result.rays = result.rays, None  # the next frame starts from them; results keep no copy
             results[self.primary.name].append(result)
             if self.secondary is not None:
                 results[self.secondary.name].append(self.secondary.pair.evaluate(invert(result.pose)))
@@ -114,13 +116,13 @@ class Joint:
                   for name, frame_results in results.items()}
         return frames, results
 
-    def _primary_frame(self, cycle: Cycle, i: int, previous: FrameResult | None = None) -> FrameResult:
-        """Load mode starts from the previous frame's free DOFs: they change little frame to frame."""
+    def _primary_frame(self, cycle: Cycle, i: int, previous: FrameResult | None = None, rays=None) -> FrameResult:
+        """Load mode starts from the previous frame's free DOFs and rays: they change little frame to frame."""
         pair = self.primary.pair
         if cycle.load_mode:
             start = previous.free_dofs if previous is not None else None
             return pair.solve_load(cycle.poses[i], float(cycle.axial_force_n[i]), free=self.free,
-                                   medial_fraction=self.medial_fraction, start=start)
+                                   medial_fraction=self.medial_fraction, start=start, rays=rays)
         return pair.evaluate(cycle.poses[i])
 
 

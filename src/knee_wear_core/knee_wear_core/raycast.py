@@ -41,18 +41,30 @@ class RayEngine:
 
 
 class EmbreeEngine(RayEngine):
-    """Intel Embree via embreex, the engine trimesh uses when it is installed."""
+    """Intel Embree (embreex), the engine trimesh uses when it is installed, called directly.
+
+    Embree works in float32, so the mesh is shifted to start at the origin, as trimesh does;
+    trimesh's own wrapper is skipped because its per-call copies and checks cost more than
+    Embree itself on the few hundred rays a load-mode iteration casts.
+    """
 
     name = 'embree'
 
     def __init__(self, mesh: trimesh.Trimesh):
         super().__init__(mesh)
-        from trimesh.ray.ray_pyembree import RayMeshIntersector
-        self._intersector = RayMeshIntersector(mesh)
-        self._intersector.intersects_first(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build the BVH now
+        from embreex import rtcore_scene
+        from embreex.mesh_construction import TriangleMesh
+        self._shift = mesh.vertices.min(axis=0)
+        self._scene = rtcore_scene.EmbreeScene()
+        TriangleMesh(scene=self._scene, vertices=(mesh.vertices - self._shift).astype(np.float32),
+                     indices=mesh.faces.astype(np.int32))
+        self.first_face(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build the BVH now
 
     def first_face(self, origins, directions):
-        return np.asarray(self._intersector.intersects_first(origins, directions), dtype=np.int64)
+        if len(origins) == 0:
+            return np.zeros(0, dtype=np.int64)
+        return self._scene.run((origins - self._shift).astype(np.float32),
+                               directions.astype(np.float32)).astype(np.int64)
 
 
 class TrimeshRayEngine(RayEngine):
@@ -95,18 +107,24 @@ class Probe:
     target_face: np.ndarray           # (n,) hit triangle of the target, -1 where none
     target_normals: np.ndarray        # (n, 3) target face normal at the hit (casting frame)
     target_points_mm: np.ndarray      # (n, 3) hit point in the target's own frame
+    ray_origins_mm: np.ndarray        # (n, 3) where each ray started, in the target's own frame
+    ray_directions: np.ndarray        # (n, 3) and its direction there
 
     @property
     def hit(self) -> np.ndarray:
         return self.target_face >= 0
 
-    def replaced(self, rows: np.ndarray, part: 'Probe') -> 'Probe':
-        """A copy with the given rows taken from `part` (a probe of just those elements)."""
-        out = Probe(self.interpenetration_mm.copy(), self.target_face.copy(), self.target_normals.copy(),
-                    self.target_points_mm.copy())
-        out.interpenetration_mm[rows], out.target_face[rows] = part.interpenetration_mm, part.target_face
-        out.target_normals[rows], out.target_points_mm[rows] = part.target_normals, part.target_points_mm
-        return out
+    def copy(self) -> 'Probe':
+        return Probe(*(getattr(self, name).copy() for name in PROBE_FIELDS))
+
+    def update(self, rows: np.ndarray, part: 'Probe') -> None:
+        """Take the given rows from `part` (a probe of just those elements), in place."""
+        for name in PROBE_FIELDS:
+            getattr(self, name)[rows] = getattr(part, name)
+
+
+PROBE_FIELDS = ('interpenetration_mm', 'target_face', 'target_normals', 'target_points_mm', 'ray_origins_mm',
+                'ray_directions')
 
 
 def probe(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target_pose: np.ndarray,
@@ -129,4 +147,4 @@ def probe(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target
     face = np.where(hit, face, -1)
     d = np.where(hit, reach_mm - t, -np.inf)
     points = np.where(hit[:, None], origins + np.where(hit, t, 0.0)[:, None] * local_normals, np.nan)
-    return Probe(d, face, target_normals, points)
+    return Probe(d, face, target_normals, points, origins, local_normals)

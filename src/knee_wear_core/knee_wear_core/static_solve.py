@@ -116,6 +116,8 @@ def write_elements(path: str, pair: ContactPair, result: FrameResult) -> None:
     with open(partial, 'wb') as handle:
         np.savez(handle, centres_mm=e.centres_mm, normals=e.normals, areas_mm2=e.areas_mm2,
                  thickness_mm=e.thickness_mm, compartment=e.compartment, face_index=e.face_index,
-                 pressure_mpa=result.pressure_mpa, interpenetration_mm=result.interpenetration_mm,
+                 pressure_mpa=result.pressure_mpa,
+                 # load mode leaves elements clear of contact uncast at the solved pose: cast them all
+                 interpenetration_mm=pair.evaluate(result.pose).interpenetration_mm,
                  pose=result.pose)
     os.replace(partial, path)

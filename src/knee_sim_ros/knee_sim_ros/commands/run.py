@@ -67,7 +67,8 @@ class Graph:
         from ..rosgraph_params import as_parameters, output_topics
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        from rclpy.experimental import EventsExecutor
+        self.executor = EventsExecutor(context=self.context)
         self.nodes = []
         job.out.mkdir(parents=True, exist_ok=True)
         state_dir = job.out / 'state'

@@ -1,0 +1,70 @@
+"""Which elements need a new ray at a new pose: a bound on interpenetration from the last ray.
+
+On a conforming insert a few hundred of 5,000 elements touch, yet rays for all of them were most
+of a load-mode frame's cost. Each element's last ray found a target triangle. At a new pose that
+triangle's plane has moved rigidly with the target, so the interpenetration against the plane
+is known exactly without a ray; the real surface leaves that plane only by its curvature over
+the distance the target slid across the ray (the slip), at most slip^2 / (2 radius) along the
+surface normal for a surface that bends no tighter than `radius`. An element whose bound stays
+clear of contact cannot carry load at the new pose and needs no ray.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .raycast import Probe, RayEngine
+
+CLEARANCE_MM = 0.25
+"""Elements closer than this to contact (by their bound) are cast and form load mode's linear
+model, which so sees the elements a step is about to bring into contact."""
+SMALLEST_RADIUS_MM = 2.0
+"""The tightest bend assumed of the target surface near contact (mm). Femoral and patellar
+components bend over radii of 10 mm and more; 2 mm leaves room for faceting and for ridges."""
+SLIP_LIMIT_MM = 2.0
+"""Beyond this slip since an element's last ray, the curvature allowance is not trusted: cast it."""
+GRAZING = 0.2
+"""|cos| between element and target normals below this: the bound is too sensitive; cast it."""
+MISS_SHIFT_MM = 0.25
+"""A ray that found no target is cast again once it has moved this far through the target frame."""
+
+
+@dataclass
+class Prediction:
+    """Each element's interpenetration at a new pose, from its last ray, without casting."""
+
+    interpenetration_mm: np.ndarray   # against the moved plane of the last hit triangle; -inf: last ray missed
+    bound_mm: np.ndarray              # upper bound of the true value; +inf: none, cast the element
+    target_normals: np.ndarray        # (n, 3) that triangle's normal at the new pose (casting frame)
+
+
+def predict(last: Probe, normals: np.ndarray, ray_origins_mm: np.ndarray, engine: RayEngine,
+            target_pose: np.ndarray, reach_mm: float, radius_mm: float = SMALLEST_RADIUS_MM) -> Prediction:
+    """Interpenetration and its upper bound at target_pose from each element's last ray (mm).
+
+    The bound holds where the target bends no tighter than radius_mm: on articular surfaces
+    near contact, not necessarily at a component's rim or in a notch (tested on the DM femur).
+
+    ray_origins_mm: each element's ray origin in the casting frame (centre - reach * normal).
+    A bound of -inf: the last ray missed the target and has barely moved since.
+    """
+    rotation, translation = target_pose[:3, :3], target_pose[:3, 3]
+    hit = last.target_face >= 0
+    m = engine._normals[last.target_face] @ rotation.T          # garbage where missed, masked below
+    point = np.where(hit[:, None], last.target_points_mm, 0.0) @ rotation.T + translation
+    cos = np.einsum('ij,ij->i', m, normals)
+    facing = hit & (cos < -GRAZING)
+    to_point = point - ray_origins_mm
+    along = np.einsum('ij,ij->i', m, to_point) / np.where(facing, cos, -1.0)
+    off = to_point - along[:, None] * normals                    # from the ray's foot to the old hit point
+    slip2 = np.einsum('ij,ij->i', off, off)
+    trusted = facing & (slip2 <= SLIP_LIMIT_MM ** 2)
+    planar = np.where(facing, reach_mm - along, -np.inf)
+    bound = np.where(trusted, planar + slip2 / (2 * radius_mm) / np.abs(cos), np.inf)
+    miss = np.flatnonzero(~hit)
+    if len(miss):
+        local_normals = normals[miss] @ rotation
+        local_origins = (ray_origins_mm[miss] - translation) @ rotation
+        moved = np.linalg.norm(local_origins - last.ray_origins_mm[miss], axis=1) + \
+            2 * reach_mm * np.linalg.norm(local_normals - last.ray_directions[miss], axis=1)
+        bound[miss] = np.where(moved <= MISS_SHIFT_MM, -np.inf, np.inf)
+    return Prediction(planar, bound, m)
