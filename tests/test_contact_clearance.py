@@ -67,7 +67,7 @@ def test_prediction_is_exact_on_a_flat_target():
     origins = elements.centres_mm - pair.reach_mm * elements.normals
     for shift, angles in [([0.4, -0.2, 0.1], [0, 0, 0]), ([1.0, 0.5, -0.2], [2.0, -1.0, 5.0])]:
         pose = _moved(start, shift, angles)
-        guess = predict(last, elements.normals, origins, pair.engine, pose, pair.reach_mm)
+        guess = predict(last, elements.normals, origins, pose, pair.reach_mm)
         truth = probe(elements.centres_mm, elements.normals, pair.engine, pose, pair.reach_mm)
         both = last.hit & truth.hit
         assert both.sum() > 0.9 * len(elements)
@@ -84,7 +84,7 @@ def test_bound_is_never_below_the_truth_on_the_dm_femur(shift, angles):
     last = probe(elements.centres_mm, elements.normals, pair.engine, start, pair.reach_mm)
     pose = _moved(start, shift, angles)
     guess = predict(last, elements.normals, elements.centres_mm - pair.reach_mm * elements.normals,
-                    pair.engine, pose, pair.reach_mm)
+                    pose, pair.reach_mm)
     truth = probe(elements.centres_mm, elements.normals, pair.engine, pose, pair.reach_mm)
     bounded = truth.hit & np.isfinite(guess.bound_mm)
     assert bounded.sum() > 0.5 * len(elements)

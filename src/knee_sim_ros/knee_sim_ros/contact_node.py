@@ -32,9 +32,13 @@ MM, MPA = 1e-3, 1e6
 
 
 class ContactNode(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, pool=None, **kwargs):
+        """pool: in-process use, a ContactPool of contact_workers workers the caller owns."""
         super().__init__('contact_node', **kwargs)
         self.config = declare_pipeline(self)
+        self._own_pool = pool is None
+        # contact in worker processes, not under our GIL; they start up while this joint is built
+        self._pool = pipeline.contact_pool(self.config) if pool is None else pool
         self.joint = pipeline.build_joint(self.config)
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
         self.frames_out = 0
@@ -48,6 +52,7 @@ class ContactNode(Node):
         self._damage = {}                  # surface -> (step, wear_mm, creep_mm)
         self._damage_changed = threading.Condition()
         self._published = {}               # step -> cycle results, to republish for a restarted wear node
+        self._deferred = None              # (analysis, contact) whose resultants are not out yet
         self._stop = False
         self._make_publishers()
         self.experiment = ExperimentListener(self, self._start_framing)
@@ -159,23 +164,44 @@ class ContactNode(Node):
         return True
 
     def _analyse(self, analysis) -> None:
+        """The element clouds first, as the wear node's next step waits for them; the summaries,
+        wrenches and poses of a cycle go out while the workers solve the next one."""
         cycle = pipeline.analysis_to_cycle(self.config, analysis)
-        contact = pipeline.contact_cycle(self.joint, cycle)
+        finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool)
+        self._publish_deferred()
+        contact = finish()
         self._published[analysis.index] = (analysis, contact)
         self._published.pop(analysis.index - 2, None)
-        self._publish_cycle(analysis, contact)
+        self._publish_clouds(analysis, contact)
+        self._deferred = (analysis, contact)
+        if self._cycles.empty():
+            self._publish_deferred()
         self.cycles_out += 1
 
+    def _publish_deferred(self) -> None:
+        if self._deferred is not None:
+            self._publish_resultants(*self._deferred)
+            self._deferred = None
+
     def _publish_cycle(self, analysis, contact) -> None:
+        self._publish_clouds(analysis, contact)
+        self._publish_resultants(analysis, contact)
+
+    def _publish_clouds(self, analysis, contact) -> None:
+        for i, t_ns in enumerate(analysis.times_ns):
+            for surface in self.joint.surfaces:
+                self._publish_elements(surface, contact[surface.name], i, int(t_ns), analysis.index)
+
+    def _publish_resultants(self, analysis, contact) -> None:
         parent, child = self.config.preset.frames
         for i, t_ns in enumerate(analysis.times_ns):
             for surface in self.joint.surfaces:
-                self._publish_frame(surface, contact[surface.name], i, int(t_ns), analysis.index)
+                self._publish_summary(surface, contact[surface.name], i, int(t_ns))
             result = contact[self.joint.primary.name].results[i]
             self.pose_pub.publish(pose_mm_to_transform(result.pose, parent, child, int(t_ns)))
             self.frames_out += 1
 
-    def _publish_frame(self, surface, contact, i: int, t_ns: int, cycle: int) -> None:
+    def _publish_elements(self, surface, contact, i: int, t_ns: int, cycle: int) -> None:
         """The elements in contact at frame i: all that wear needs, and what RViz should colour."""
         e = surface.elements
         rows = np.flatnonzero(contact.frames.pressure_mpa[i] > 0)
@@ -189,6 +215,9 @@ class ContactNode(Node):
             'sliding_velocity_x': velocity[:, 0], 'sliding_velocity_y': velocity[:, 1],
             'sliding_velocity_z': velocity[:, 2], 'area': e.areas_mm2[rows] * MM * MM,
             'index': rows.astype(float), 'cycle': np.full(len(rows), float(cycle))}))
+
+    def _publish_summary(self, surface, contact, i: int, t_ns: int) -> None:
+        publishers = self.pub[surface.name]
         result = contact.results[i]
         publishers['summary'].publish(summary_message(surface.name, result, t_ns, i))
         wrench = WrenchStamped()
@@ -203,6 +232,9 @@ class ContactNode(Node):
         with self._damage_changed:
             self._damage_changed.notify_all()
         self._worker.join(timeout=5)
+        if self._pool is not None and self._own_pool:
+            self._pool.close()
+        self._pool = None
 
 
 def summary_message(name: str, result, t_ns: int, frame: int) -> DiagnosticArray:

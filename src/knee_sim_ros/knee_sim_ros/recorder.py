@@ -26,6 +26,7 @@ class OutputRecorder(Node):
         self.writer = BagWriter(path, {'recorded_by': 'knee-sim run'})
         self._lock = threading.Lock()
         self.counts = {}
+        self.last = {}                   # topic -> bytes of the latest message
         self._curves = {}
         self._frames = frames_per_cycle
         self._sizes = sizes
@@ -36,25 +37,26 @@ class OutputRecorder(Node):
                                      LATCHED if latched else OUTPUT_QOS, raw=True)
 
     def _keep(self, topic: str, cls, data: bytes) -> None:
-        now = time.time_ns()
+        now, data = time.time_ns(), bytes(data)
         with self._lock:
-            self.writer.write(topic, now, bytes(data))
+            self.writer.write(topic, now, data)
             self.counts[topic] += 1
+            self.last[topic] = data
         if topic.endswith('/elements') or topic.endswith('/summary'):
-            self._curve(topic, deserialize_message(bytes(data), cls))
+            kind = 'pressure' if topic.endswith('/elements') else 'summary'
+            curves = self._curves.setdefault(topic.split('/')[3], {'pressure': deque(maxlen=self._frames),
+                                                                   'summary': deque(maxlen=self._frames)})
+            curves[kind].append((cls, data))  # decoded at the end: only the last cycle is plotted
 
-    def _curve(self, topic: str, msg) -> None:
-        surface = topic.split('/')[3]
-        curves = self._curves.setdefault(surface, {'pressure': deque(maxlen=self._frames),
-                                                   'summary': deque(maxlen=self._frames)})
-        if topic.endswith('/elements'):
-            curves['pressure'].append(scatter(cloud_fields(msg), 'pressure', self._sizes[surface]) / 1e6)
-            return
+    def _pressure(self, surface: str, msg) -> np.ndarray:
+        return scatter(cloud_fields(msg), 'pressure', self._sizes[surface]) / 1e6
+
+    @staticmethod
+    def _summary(msg) -> tuple:
         total = next(s for s in msg.status if s.name.endswith('/total'))
         values = {kv.key: float(kv.value) for kv in total.values}
         stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        curves['summary'].append((stamp_s, values['total_force_n'], values['contact_area_m2'] * 1e6,
-                                  values['peak_pressure_pa'] / 1e6))
+        return stamp_s, values['total_force_n'], values['contact_area_m2'] * 1e6, values['peak_pressure_pa'] / 1e6
 
     def last_cycle(self) -> dict:
         """Per surface: force, area, peak pressure over the last cycle received, and the peak map."""
@@ -62,10 +64,11 @@ class OutputRecorder(Node):
         for surface, curves in self._curves.items():
             if len(curves['summary']) < 2:
                 continue
-            rows = np.array(curves['summary'])
+            rows = np.array([self._summary(deserialize_message(data, cls)) for cls, data in curves['summary']])
+            pressure = [self._pressure(surface, deserialize_message(data, cls)) for cls, data in curves['pressure']]
             out[surface] = {'time_s': (rows[:, 0] - rows[0, 0]).tolist(), 'force_n': rows[:, 1].tolist(),
                             'contact_area_mm2': rows[:, 2].tolist(), 'peak_pressure_mpa': rows[:, 3].tolist(),
-                            'peak_pressure_map_mpa': np.max(np.array(curves['pressure']), axis=0)}
+                            'peak_pressure_map_mpa': np.max(np.array(pressure), axis=0)}
         return out
 
     def close(self) -> None:

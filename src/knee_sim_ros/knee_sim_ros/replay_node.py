@@ -208,6 +208,12 @@ class ReplayNode(Node):
     def _resume(self, request, response):
         return self._control(self.clock.resume, response, 'playing')
 
+    def resume(self) -> None:
+        """Start or go on playing, as the ~/resume service does (for in-process use)."""
+        with self._lock:
+            self.clock.resume(time.time_ns())
+            self._lock.notify_all()
+
     def _toggle(self, request, response):
         if self.clock.paused:
             return self._resume(request, response)

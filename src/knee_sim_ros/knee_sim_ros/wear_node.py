@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from shape_msgs.msg import Mesh
@@ -51,6 +52,7 @@ class WearNode(Node):
         self.state = pipeline.initial_state(self.joint)
         self.finished = threading.Event()
         self._frames = {s.name: [] for s in self.joint.surfaces}
+        self.last_published = {}           # topic -> bytes of its latest (latched) message
         self._make_publishers()
         self._geometry = queue.Queue()
         self._geometry_thread = threading.Thread(target=self._publish_geometry, name='worn geometry', daemon=True)
@@ -147,10 +149,10 @@ class WearNode(Node):
         for surface in self.joint.surfaces:
             s = self.state.surfaces[surface.name]
             e = surface.elements
-            self.pub[surface.name]['damage'].publish(cloud(surface.name, t_ns, {
+            self._latch(surface.name, 'damage', serialize_message(cloud(surface.name, t_ns, {
                 'x': e.centres_mm[:, 0] * MM, 'y': e.centres_mm[:, 1] * MM, 'z': e.centres_mm[:, 2] * MM,
                 'wear_depth': s.wear_depth_mm * MM, 'creep': s.creep_mm * MM, 'damage': s.damage_mm * MM,
-                'step': np.full(len(e), float(self.state.step))}))
+                'step': np.full(len(e), float(self.state.step))})))
         self._geometry.put((self.state, t_ns))
 
     def _publish_geometry(self) -> None:
@@ -164,14 +166,18 @@ class WearNode(Node):
                 for surface in self.joint.surfaces:
                     damage = state.surfaces[surface.name].damage_mm
                     mesh = worn_mesh(surface.pair.casting, surface.elements, damage)
-                    self.pub[surface.name]['mesh'].publish(mesh_cdr(mesh.vertices * MM, mesh.faces))
-                    self.pub[surface.name]['marker'].publish(damage_marker(surface, mesh, damage, t_ns))
+                    self._latch(surface.name, 'mesh', mesh_cdr(mesh.vertices * MM, mesh.faces))
+                    self._latch(surface.name, 'marker', damage_marker(surface, mesh, damage, t_ns))
             except Exception:  # the context went down (SIGINT) while publishing
                 if not self.context.ok():
                     return
                 raise
             finally:
                 self._geometry.task_done()
+
+    def _latch(self, surface: str, kind: str, data: bytes) -> None:
+        self.pub[surface][kind].publish(data)
+        self.last_published[self.pub[surface][kind].topic_name] = data
 
     def flush(self) -> None:
         """Block until the worn geometry of every step so far is published."""

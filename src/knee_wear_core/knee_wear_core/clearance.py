@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .raycast import Probe, RayEngine
+from .raycast import Probe
 
 CLEARANCE_MM = 0.25
 """Elements closer than this to contact (by their bound) are cast and form load mode's linear
@@ -34,37 +34,32 @@ class Prediction:
 
     interpenetration_mm: np.ndarray   # against the moved plane of the last hit triangle; -inf: last ray missed
     bound_mm: np.ndarray              # upper bound of the true value; +inf: none, cast the element
-    target_normals: np.ndarray        # (n, 3) that triangle's normal at the new pose (casting frame)
 
 
-def predict(last: Probe, normals: np.ndarray, ray_origins_mm: np.ndarray, engine: RayEngine,
-            target_pose: np.ndarray, reach_mm: float, radius_mm: float = SMALLEST_RADIUS_MM) -> Prediction:
+def predict(last: Probe, normals: np.ndarray, ray_origins_mm: np.ndarray, target_pose: np.ndarray,
+            reach_mm: float, radius_mm: float = SMALLEST_RADIUS_MM) -> Prediction:
     """Interpenetration and its upper bound at target_pose from each element's last ray (mm).
 
     The bound holds where the target bends no tighter than radius_mm: on articular surfaces
     near contact, not necessarily at a component's rim or in a notch (tested on the DM femur).
-
     ray_origins_mm: each element's ray origin in the casting frame (centre - reach * normal).
     A bound of -inf: the last ray missed the target and has barely moved since.
     """
     rotation, translation = target_pose[:3, :3], target_pose[:3, 3]
-    hit = last.target_face >= 0
-    m = engine._normals[last.target_face] @ rotation.T          # garbage where missed, masked below
-    point = np.where(hit[:, None], last.target_points_mm, 0.0) @ rotation.T + translation
-    cos = np.einsum('ij,ij->i', m, normals)
-    facing = hit & (cos < -GRAZING)
-    to_point = point - ray_origins_mm
+    directions = normals @ rotation                      # the rays now, in the target frame
+    origins = (ray_origins_mm - translation) @ rotation
+    m = last.target_normals_local                        # NaN where the last ray missed
+    to_point = last.target_points_mm - origins
+    cos = np.einsum('ij,ij->i', m, directions)
+    facing = cos < -GRAZING
     along = np.einsum('ij,ij->i', m, to_point) / np.where(facing, cos, -1.0)
-    off = to_point - along[:, None] * normals                    # from the ray's foot to the old hit point
+    off = to_point - along[:, None] * directions         # from the ray's foot on that plane to the old hit
     slip2 = np.einsum('ij,ij->i', off, off)
-    trusted = facing & (slip2 <= SLIP_LIMIT_MM ** 2)
     planar = np.where(facing, reach_mm - along, -np.inf)
-    bound = np.where(trusted, planar + slip2 / (2 * radius_mm) / np.abs(cos), np.inf)
-    miss = np.flatnonzero(~hit)
+    bound = np.where(facing & (slip2 <= SLIP_LIMIT_MM ** 2), planar + slip2 / (2 * radius_mm) / np.abs(cos), np.inf)
+    miss = np.flatnonzero(last.target_face < 0)
     if len(miss):
-        local_normals = normals[miss] @ rotation
-        local_origins = (ray_origins_mm[miss] - translation) @ rotation
-        moved = np.linalg.norm(local_origins - last.ray_origins_mm[miss], axis=1) + \
-            2 * reach_mm * np.linalg.norm(local_normals - last.ray_directions[miss], axis=1)
+        moved = np.linalg.norm(origins[miss] - last.ray_origins_mm[miss], axis=1) + \
+            2 * reach_mm * np.linalg.norm(directions[miss] - last.ray_directions[miss], axis=1)
         bound[miss] = np.where(moved <= MISS_SHIFT_MM, -np.inf, np.inf)
-    return Prediction(planar, bound, m)
+    return Prediction(planar, bound)

@@ -4,6 +4,7 @@ A ContactPair holds the casting surface's elements (which receive the pressure m
 target surface (rigid, or a second layer for the lumped two-layer law of seed 000 section 2.2).
 Poses are the target frame in the casting frame (4x4, mm).
 """
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -13,7 +14,7 @@ from .errors import InputError, require
 from .geometry import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
-from .raycast import Probe, make_engine, probe
+from .raycast import ENGINES, Probe, make_engine, probe
 from .transforms import axis_angle_matrix
 
 FREE_DOFS = ('si', 'vv', 'ml')
@@ -85,15 +86,17 @@ class FrameResult:
 def summarise(elements: ContactElements, pressure: np.ndarray, mask=None) -> Summary:
     """Force, moment, area, peak and mean pressure and centre of pressure (seed 002)."""
     touching = pressure > 0 if mask is None else (pressure > 0) & mask
-    rows = np.flatnonzero(touching)
+    return _summarise_rows(elements, pressure, np.flatnonzero(touching))
+
+
+def _summarise_rows(elements: ContactElements, pressure: np.ndarray, rows: np.ndarray) -> Summary:
     p, area_each = pressure[rows], elements.areas_mm2[rows]
-    centres, normals = elements.centres_mm[rows], elements.normals[rows]
     load = p * area_each
-    force = load @ normals
-    moment = np.cross(centres, load[:, None] * normals).sum(axis=0)
+    force = load @ elements.normals[rows]
+    moment = load @ elements.moment_arms[rows]
     area = float(area_each.sum())
     total = float(load.sum())
-    cop = load @ centres / total if total > 0 else np.full(3, np.nan)
+    cop = load @ elements.centres_mm[rows] / total if total > 0 else np.full(3, np.nan)
     return Summary(float(np.linalg.norm(force)), force, moment, area,
                    float(p.max(initial=0.0)), total / area if area > 0 else 0.0, cop, len(rows))
 
@@ -108,7 +111,8 @@ class ContactPair:
         require(len(elements) > 0, f'surface {casting.name}: no contact elements')
         self.casting, self.elements, self.target = casting, elements, target
         self.material, self.law, self.target_layer = material, law, target_layer
-        self.engine = make_engine(target.mesh, engine)
+        require(engine in ENGINES, f'ray engine must be one of {", ".join(ENGINES)}, got {engine!r}')
+        self.engine_name, self._engine = engine, None
         total = float(elements.thickness_mm.max())
         if target_layer is not None:
             require(len(target_layer.thickness_mm) == len(target.mesh.faces),
@@ -117,6 +121,14 @@ class ContactPair:
         self.reach_mm = reach_mm if reach_mm is not None else 2.0 * total + 2.0
         axis = elements.normals.T @ elements.areas_mm2
         self.load_axis = axis / np.linalg.norm(axis)
+
+    @property
+    def engine(self):
+        """The ray engine, built on first use: a joint that only carries elements (the wear
+        node's, or one whose contact runs in worker processes) never pays for the BVH."""
+        if self._engine is None:
+            self._engine = make_engine(self.target.mesh, self.engine_name)
+        return self._engine
 
     # ------------------------------------------------------------ kinematic mode
 
@@ -142,9 +154,11 @@ class ContactPair:
         return self._result(pose, found, p, h, delta)
 
     def _result(self, pose, found, p, h, delta, iterations=0) -> FrameResult:
-        summary = summarise(self.elements, p)
-        compartments = {name: summarise(self.elements, p, self.elements.compartment == code)
-                        for code, name in COMPARTMENT_NAMES.items() if np.any(self.elements.compartment == code)}
+        e = self.elements
+        loaded = np.flatnonzero(p > 0)
+        summary = _summarise_rows(e, p, loaded)
+        compartments = {name: _summarise_rows(e, p, loaded[e.compartment_masks[code][loaded]])
+                        for code, name in COMPARTMENT_NAMES.items() if code in e.compartment_masks}
         return FrameResult(pose, p, found.interpenetration_mm, found.target_face, found.target_points_mm,
                            summary, compartments,
                            int(saturated(self.law, found.interpenetration_mm, h, delta).sum()), iterations,
@@ -194,21 +208,47 @@ class _LoadSolver:
     def __init__(self, pair: ContactPair, pose, force, free, medial_fraction):
         self.pair, self.pose0, self.force = pair, np.asarray(pose, float), float(force)
         self.free, self.medial_fraction = free, medial_fraction
+        self.__dict__.update(self._static(pair, free, medial_fraction))
+        self.targets = self.force * self.target_scales
+
+    _STATIC = weakref.WeakKeyDictionary()   # elements -> {(pair id, free, fraction): the arrays below}
+
+    @classmethod
+    def _static(cls, pair, free, medial_fraction) -> dict:
+        """What depends only on the elements and the free DOFs, computed once, not every frame."""
         e = pair.elements
-        self.axis = pair.load_axis
+        per_elements = cls._STATIC.setdefault(e, {})
+        key = (id(pair), pair.reach_mm, free, medial_fraction)
+        if key not in per_elements:
+            per_elements[key] = cls._compute_static(pair, free, medial_fraction)
+        return per_elements[key]
+
+    @staticmethod
+    def _compute_static(pair, free, medial_fraction) -> dict:
+        e, axis = pair.elements, pair.load_axis
+        out = {'axis': axis, 'centre': e.centres_mm.T @ e.areas_mm2 / e.areas_mm2.sum(),
+               'ray_origins': e.centres_mm - pair.reach_mm * e.normals, 'medial_mask': e.compartment == 1,
+               'compartments': [e.compartment == code for code in np.unique(e.compartment)],
+               'axial_weight': e.areas_mm2 * (e.normals @ axis), 'ml_weight': None}
         medial = pair.casting.medial_direction
         if medial is not None:
-            medial = medial - (medial @ self.axis) * self.axis
+            medial = medial - (medial @ axis) * axis
             medial /= np.linalg.norm(medial)
-            self.ml_axis = medial
-            self.ap_axis = np.cross(medial, self.axis)
-        self.centre = e.centres_mm.T @ e.areas_mm2 / e.areas_mm2.sum()
-        self.ray_origins = e.centres_mm - pair.reach_mm * e.normals
-        self.medial_mask = e.compartment == 1
-        self.compartments = [e.compartment == code for code in np.unique(e.compartment)]
-        self.axial_weight = e.areas_mm2 * (e.normals @ self.axis)
-        self.ml_weight = e.areas_mm2 * (e.normals @ self.ml_axis) if medial is not None else None
-        self.weights, self.targets = self._balance_weights()
+            out.update(ml_axis=medial, ap_axis=np.cross(medial, axis), ml_weight=e.areas_mm2 * (e.normals @ medial))
+        columns, scales = [out['axial_weight']], [1.0]   # targets: the force times these
+        if 'vv' in free:
+            if medial_fraction is not None:
+                columns.append(np.where(out['medial_mask'], out['axial_weight'], 0.0))
+                scales.append(medial_fraction)      # the medial compartment's share of the force
+            else:
+                arm = np.cross(e.centres_mm - out['centre'], e.normals) @ out['ap_axis']
+                columns.append(e.areas_mm2 * arm)
+                scales.append(0.0)
+        if 'ml' in free:
+            columns.append(out['ml_weight'])
+            scales.append(0.0)
+        out.update(weights=np.stack(columns, axis=1), target_scales=np.array(scales))
+        return out
 
     def pose_at(self, q: np.ndarray) -> np.ndarray:
         values = dict(zip(self.free, q))
@@ -237,28 +277,6 @@ class _LoadSolver:
             columns.append(np.where(hit, -np.einsum('ij,ij->i', m, u) / mn, 0.0))
         return np.stack(columns, axis=1)
 
-    def _balance_weights(self) -> tuple[np.ndarray, np.ndarray]:
-        """(n, r) weights W and targets b: the balance residuals are p @ W - b."""
-        e = self.pair.elements
-        columns, targets = [self.axial_weight], [self.force]
-        if 'vv' in self.free:
-            if self.medial_fraction is not None:
-                columns.append(np.where(self.medial_mask, self.axial_weight, 0.0))
-                targets.append(self.medial_fraction * self.force)
-            else:
-                arm = np.cross(e.centres_mm - self.centre, e.normals) @ self.ap_axis
-                columns.append(e.areas_mm2 * arm)
-                targets.append(0.0)
-        if 'ml' in self.free:
-            columns.append(self.ml_weight)
-            targets.append(0.0)
-        return np.stack(columns, axis=1), np.array(targets)
-
-    def residuals(self, p: np.ndarray, dp: np.ndarray, jac: np.ndarray, rows=slice(None)):
-        """Balance residuals and their derivatives with respect to q, over the elements `rows`."""
-        weights = self.weights[rows]
-        return p @ weights - self.targets, (weights * dp[:, None]).T @ jac
-
     def scale(self) -> np.ndarray:
         return np.array([max(self.force, 1.0)] * len(self.free))
 
@@ -275,20 +293,21 @@ class _LoadSolver:
         require(q.shape == (len(self.free),), f'load-mode start needs {len(self.free)} values, got {q.shape}')
         found = None if rays is None else rays.copy()
         for iteration in range(1, max_iterations + 1):
-            found, rows = self._cast(self.pose_at(q), found)
+            pose = self.pose_at(q)
+            found, rows = self._cast(pose, found)
             d0 = found.interpenetration_mm[rows]
             h, delta = pair.layer(found.target_face[rows], rows)
             p, _ = pressure_mpa(pair.law, pair.material, d0, h, delta)
             r = p @ self.weights[rows] - self.targets
             if np.all(np.abs(r) <= tolerance * self.scale()):
                 return self._finish(q, found, rows, p, iteration)
-            jac = self.jacobian(found.target_normals[rows], found.hit[rows], rows)
+            jac = self.jacobian(found.target_normals_local[rows] @ pose[:3, :3].T, found.hit[rows], rows)
             q = q + self._trust(self._linear_step(d0, jac, h, delta, rows))
         raise InputError(f'load mode did not balance {self.force:.6g} N within {max_iterations} iterations '
                          f'(residuals {r.tolist()}); the free DOFs {self.free} cannot carry this load at this pose')
 
     def _predict(self, pose, last):
-        return predict(last, self.pair.elements.normals, self.ray_origins, self.pair.engine, pose, self.pair.reach_mm)
+        return predict(last, self.pair.elements.normals, self.ray_origins, pose, self.pair.reach_mm)
 
     def _finish(self, q, found, rows, p_rows, iteration) -> FrameResult:
         """The frame's result over all elements: the uncast ones carry no pressure, by their bound."""
@@ -367,12 +386,14 @@ class _LoadSolver:
             i = int(np.argmax(gap))
             dq[0] = -(gap[i] - 1e-3) / jac[i, 0] if jac[i, 0] != 0 else 0.0
         dq = self._touch_both_compartments(gap, jac, dq, rows)
+        weights, tolerance = self.weights[rows], 0.1 * 1e-4 * self.scale()
         for _ in range(60):
             d = d0 + jac @ dq
             p, dp = pressure_mpa(pair.law, pair.material, d, h, delta)
-            r, g = self.residuals(p, dp, jac, rows)
-            if np.all(np.abs(r) <= 0.1 * 1e-4 * self.scale()):
+            r = p @ weights - self.targets
+            if np.all(np.abs(r) <= tolerance):
                 break
+            g = (weights * dp[:, None]).T @ jac
             try:
                 step = np.linalg.solve(g, -r)
             except np.linalg.LinAlgError:
@@ -404,9 +425,11 @@ class _LoadSolver:
 
     def _limit(self, step, d0, jac, dq, h, delta) -> np.ndarray:
         """Backtrack so the step does not push any element through its remaining layer."""
+        if self.pair.law == 'linear':
+            return step
         for _ in range(30):
             d = d0 + jac @ (dq + step)
-            if np.all(d - delta < h - delta) or self.pair.law == 'linear':
+            if np.all(d - delta < h - delta):
                 return step
             step = step / 2
         return step

@@ -4,6 +4,7 @@ Each element carries its own layer thickness and accumulated damage (seed 000: e
 stores its own h and delta), so wear on either surface changes its own pressures.
 """
 from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -13,9 +14,11 @@ from .errors import InputError, require
 from .geometry import Surface
 
 
-@dataclass
+@dataclass(eq=False)
 class ContactElements:
-    """Per-element arrays of one deformable (or rigid) surface, in the surface's own frame."""
+    """Per-element arrays of one deformable (or rigid) surface, in the surface's own frame.
+
+    Compared by identity (the arrays make == meaningless); with_damage makes a new one."""
 
     centres_mm: np.ndarray        # (n, 3)
     normals: np.ndarray           # (n, 3) unit, towards the opposing surface
@@ -36,10 +39,20 @@ class ContactElements:
     def __len__(self) -> int:
         return len(self.centres_mm)
 
-    @property
+    @cached_property
     def damage_mm(self) -> np.ndarray:
-        """Total surface damage removed from the layer: wear plus creep."""
+        """Total surface damage removed from the layer: wear plus creep (the arrays are never
+        changed in place: with_damage makes new elements)."""
         return self.wear_depth_mm + self.creep_mm
+
+    @cached_property
+    def moment_arms(self) -> np.ndarray:
+        """centre x normal (mm): a pressure p on the element has moment p * area * this."""
+        return np.cross(self.centres_mm, self.normals)
+
+    @cached_property
+    def compartment_masks(self) -> dict:
+        return {int(code): self.compartment == code for code in np.unique(self.compartment)}
 
     def with_damage(self, wear_depth_mm: np.ndarray, creep_mm: np.ndarray) -> 'ContactElements':
         return replace(self, wear_depth_mm=np.asarray(wear_depth_mm, float).copy(),

@@ -78,6 +78,7 @@ class CycleFramer:
             self.required.add(ACTUATORS)
         self.cycles_done = 0
         self.passes = 0
+        self.count_only = False  # cycles then carry their frame times only (counting a bag's cycles)
         self._reset()
 
     def _reset(self) -> None:
@@ -91,6 +92,11 @@ class CycleFramer:
 
     def add_actuators(self, t_ns: int, channels: dict) -> list[AnalysisCycle]:
         return self._add(ACTUATORS, t_ns, dict(channels))
+
+    def add_stamp(self, stream: str, t_ns: int) -> list[AnalysisCycle]:
+        """A sample of `stream` (POSE or ACTUATORS) known by its time alone: count_only framers."""
+        require(self.count_only, 'add_stamp needs a count_only framer')
+        return self._add(stream, t_ns, None)
 
     def _add(self, stream: str, t_ns: int, value) -> list[AnalysisCycle]:
         if stream not in self.required:
@@ -121,13 +127,18 @@ class CycleFramer:
         start = self.origin_ns + k * self.period_ns
         return start + (np.arange(self.frames) * self.period_ns) // self.frames
 
+    def _last_frame_ns(self, k: int) -> int:
+        """_frame_times(k)[-1], in integers: checked at every sample, so kept cheap."""
+        return self.origin_ns + k * self.period_ns + ((self.frames - 1) * self.period_ns) // self.frames
+
     def _complete_cycles(self) -> list[AnalysisCycle]:
         self._start()
         out = []
         while self.origin_ns is not None:
-            times = self._frame_times(self.next_in_pass)
-            if any(self.streams[s].times_ns[-1] < times[-1] for s in self.required):
+            last = self._last_frame_ns(self.next_in_pass)
+            if any(self.streams[s].times_ns[-1] < last for s in self.required):
                 break
+            times = self._frame_times(self.next_in_pass)
             out.append(self._cycle(times))
             self.next_in_pass += 1
             self.cycles_done += 1
@@ -136,6 +147,8 @@ class CycleFramer:
         return out
 
     def _cycle(self, times: np.ndarray) -> AnalysisCycle:
+        if self.count_only:
+            return AnalysisCycle(self.cycles_done, times, None, None, self.period_ns / 1e9)
         if self.pose_source == 'fluoroscopy':
             poses = interpolate_poses(self.streams[POSE], times)
         else:

@@ -24,6 +24,17 @@ from .transforms import invert
 from .wear import check_wear_factor
 
 
+SEGMENTS = 4
+"""A cycle's frames are solved in this many runs of consecutive frames, each starting afresh, so
+that worker processes can solve them side by side (knee_wear_core.parallel). The number is fixed:
+results never depend on how many processes there are."""
+
+
+def segments(frames: int, count: int = SEGMENTS) -> list[range]:
+    edges = np.linspace(0, frames, min(count, frames) + 1).round().astype(int)
+    return [range(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
+
+
 @dataclass
 class WearSurface:
     """A surface that wears: its contact pair (its elements as casting) and its wear law."""
@@ -78,6 +89,8 @@ class Joint:
         self.primary, self.secondary = primary, secondary
         self.free, self.medial_fraction = tuple(free), medial_fraction
         self.surfaces = [primary] if secondary is None else [primary, secondary]
+        self.recipe = None
+        """What builds this joint again in another process (pipeline.build_joint sets its config)."""
         names = [s.name for s in self.surfaces]
         require(len(set(names)) == len(names), f'wearing surfaces need distinct names, got {names}')
         if secondary is not None:
@@ -103,18 +116,27 @@ class Joint:
 
     def run_cycle_with_results(self, cycle: Cycle) -> tuple[dict[str, SurfaceFrames], dict[str, list[FrameResult]]]:
         """run_cycle, also keeping each frame's FrameResult (resultants, solved pose) per surface."""
-        results = {s.name: [] for s in self.surfaces}
-        rays = None
-        for i in range(len(cycle)):
-            previous = results[self.primary.name][-1] if i else None
-            result = self._primary_frame(cycle, i, previous, rays)
-            rays, result.rays = result.rays, None  # the next frame starts from them; results keep no copy
-            results[self.primary.name].append(result)
-            if self.secondary is not None:
-                results[self.secondary.name].append(self.secondary.pair.evaluate(invert(result.pose)))
+        parts = [self.run_frames(cycle, part) for part in segments(len(cycle))]
+        return self.assemble(cycle, parts)
+
+    def assemble(self, cycle: Cycle, parts: list[dict[str, list[FrameResult]]]):
+        """(SurfaceFrames, FrameResults) per surface from the segments' results, in frame order."""
+        results = {s.name: [r for part in parts for r in part[s.name]] for s in self.surfaces}
         frames = {name: SurfaceFrames.from_results(name, cycle.times_s, frame_results, cycle.period_s)
                   for name, frame_results in results.items()}
         return frames, results
+
+    def run_frames(self, cycle: Cycle, frames: range) -> dict[str, list[FrameResult]]:
+        """Contact at the given consecutive frames; load mode carries each frame's solution to the next."""
+        results = {s.name: [] for s in self.surfaces}
+        previous, rays = None, None
+        for i in frames:
+            previous = self._primary_frame(cycle, i, previous, rays)
+            rays, previous.rays = previous.rays, None  # the next frame starts from them; results keep no copy
+            results[self.primary.name].append(previous)
+            if self.secondary is not None:
+                results[self.secondary.name].append(self.secondary.pair.evaluate(invert(previous.pose)))
+        return results
 
     def _primary_frame(self, cycle: Cycle, i: int, previous: FrameResult | None = None, rays=None) -> FrameResult:
         """Load mode starts from the previous frame's free DOFs and rays: they change little frame to frame."""

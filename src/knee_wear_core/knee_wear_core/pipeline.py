@@ -20,6 +20,7 @@ from .errors import InputError, require
 from .framing import AnalysisCycle, CycleFramer
 from .joint import Joint, SurfaceFrames
 from .kinematics import sliding_velocity
+from .parallel import DEFAULT_WORKERS
 from .simulation import CycleDamage, WearState, accumulate_cycle, apply_step, initial_state  # noqa: F401
 from .transforms import invert
 from .worn import DEFAULT_THRESHOLD_MM, surface_report
@@ -60,6 +61,7 @@ class PipelineConfig:
     steps: int = 10
     cycles: float = 0.0                  # 0: the cycles the experiment represents
     damage_threshold_mm: float = DEFAULT_THRESHOLD_MM
+    contact_workers: int = DEFAULT_WORKERS  # processes solving a cycle's segments; 0 = in this process
 
     def __post_init__(self):
         require(self.geometry in PRESETS, f'parameter geometry: {self.geometry!r} is not one of {sorted(PRESETS)}')
@@ -72,6 +74,7 @@ class PipelineConfig:
         require(self.frames_per_cycle >= 2, 'parameter frames_per_cycle: must be >= 2')
         require(self.grid_per_compartment >= 4, 'parameter grid_per_compartment: must be >= 4')
         require(self.cycle_period_s >= 0, 'parameter cycle_period_s: must be >= 0')
+        require(0 <= self.contact_workers <= 64, 'parameter contact_workers: must lie in 0..64')
 
     @classmethod
     def from_mapping(cls, values: dict) -> 'PipelineConfig':
@@ -109,14 +112,30 @@ PARAMETERS = {  # name: (description, low, high) for the nodes' declared paramet
     'cycles': ('N, the cycles the simulation represents; 0 = the experiment metadata cycles_represented',
                0.0, 1e12),
     'damage_threshold_mm': ('damage depth above which an element counts as damaged area (mm)', 0.0, 10.0),
+    'contact_workers': ('worker processes solving each cycle\'s contact segments side by side; 0 = in the '
+                        'calling process. Results do not depend on it', 0, 64),
 }
+
+
+def contact_pool(config: PipelineConfig):
+    """The config's worker processes (knee_wear_core.parallel), or None to solve in this process."""
+    if config.contact_workers == 0:
+        return None
+    from .parallel import ContactPool
+    pool = ContactPool(config.contact_workers)
+    pool.warm(config)
+    return pool
 
 
 def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
     from .studies import dm_joint, pf_joint
     if config.geometry == 'dm':
-        return dm_joint(config.grid_per_compartment, engine=engine)
-    return pf_joint(per_compartment=config.grid_per_compartment, engine=engine)
+        joint = dm_joint(config.grid_per_compartment, engine=engine)
+    else:
+        joint = pf_joint(per_compartment=config.grid_per_compartment, engine=engine)
+    if engine == 'embree':
+        joint.recipe = config
+    return joint
 
 
 def total_cycles(config: PipelineConfig, metadata: dict) -> float:
@@ -162,9 +181,23 @@ class SurfaceContact:
     results: list = field(default_factory=list)
 
 
-def contact_cycle(joint: Joint, cycle: Cycle) -> dict[str, SurfaceContact]:
-    """Contact at every frame on every wearing surface, with the sliding velocities where loaded."""
-    frames, results = joint.run_cycle_with_results(cycle)
+def contact_cycle(joint: Joint, cycle: Cycle, pool=None) -> dict[str, SurfaceContact]:
+    """Contact at every frame on every wearing surface, with the sliding velocities where loaded.
+
+    pool: a ContactPool (contact_pool) to solve the segments on; the results are the same."""
+    return start_contact_cycle(joint, cycle, pool)()
+
+
+def start_contact_cycle(joint: Joint, cycle: Cycle, pool=None):
+    """contact_cycle, begun on the pool; returns the call that finishes it (computes it all
+    without a pool), so the caller can publish the previous cycle's outputs meanwhile."""
+    if pool is None:
+        return lambda: _with_velocities(joint, *joint.run_cycle_with_results(cycle))
+    finish = pool.submit_cycle(joint, cycle)
+    return lambda: _with_velocities(joint, *finish())
+
+
+def _with_velocities(joint: Joint, frames, results) -> dict[str, SurfaceContact]:
     out = {}
     for surface in joint.surfaces:
         f = frames[surface.name]
@@ -233,11 +266,17 @@ def topics(config: PipelineConfig) -> list[str]:
 
 
 def cycles_in_bag(bag, config: PipelineConfig) -> int:
-    """Complete analysis cycles in one pass of the bag (knee-sim run loops the replay to get S)."""
+    """Complete analysis cycles in one pass of the bag (knee-sim run loops the replay to get S).
+
+    Framing depends on the samples' times alone, so only their header stamps are read."""
+    from .bagio.cdr import header_stamp_ns
+    from .framing import ACTUATORS, POSE
     framer = make_framer(config, bag.metadata)
+    framer.count_only = True
     count = 0
-    for raw, msg in bag.decoded_messages(topics(config)):
-        count += len(feed(framer, raw.channel.topic, msg))
+    for raw in bag.messages(topics(config)):
+        stream = ACTUATORS if raw.channel.topic == ACTUATOR_TOPIC else POSE
+        count += len(framer.add_stamp(stream, header_stamp_ns(raw.data)))
     return count
 
 
@@ -248,7 +287,7 @@ class Outcome:
     cycle_summaries: list = field(default_factory=list)   # per analysed cycle: per surface, per frame dicts
 
 
-def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None) -> Outcome:
+def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None) -> Outcome:
     """The replay on the engines alone: the bag's cycles, looped until the steps are done."""
     joint = joint or build_joint(config)
     framer = make_framer(config, bag.metadata)
@@ -265,7 +304,7 @@ def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progre
             for analysis in feed(framer, topic, msg)[:config.step_count - state.step]:
                 produced += 1
                 set_state(joint, state)
-                contact = contact_cycle(joint, analysis_to_cycle(config, analysis))
+                contact = contact_cycle(joint, analysis_to_cycle(config, analysis), pool)
                 damage = cycle_damage(joint, contact_arrays(contact), period)
                 state = apply_step(state, damage, per_step)
                 outcome.frames += config.frames_per_cycle

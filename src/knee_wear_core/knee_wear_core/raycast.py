@@ -101,14 +101,15 @@ def first_hits(mesh: trimesh.Trimesh, origins, directions) -> tuple[np.ndarray, 
 
 @dataclass
 class Probe:
-    """What one ray per element found on the posed target, in the casting frame."""
+    """What one ray per element found on the posed target. Points, normals and rays are in the
+    target's own frame, which is where a later pose's prediction needs them (clearance.py)."""
 
     interpenetration_mm: np.ndarray   # (n,) > 0 overlap, < 0 gap, -inf no target along the normal
     target_face: np.ndarray           # (n,) hit triangle of the target, -1 where none
-    target_normals: np.ndarray        # (n, 3) target face normal at the hit (casting frame)
-    target_points_mm: np.ndarray      # (n, 3) hit point in the target's own frame
-    ray_origins_mm: np.ndarray        # (n, 3) where each ray started, in the target's own frame
-    ray_directions: np.ndarray        # (n, 3) and its direction there
+    target_points_mm: np.ndarray      # (n, 3) hit point, NaN where none
+    target_normals_local: np.ndarray  # (n, 3) normal of the hit triangle, NaN where none
+    ray_origins_mm: np.ndarray        # (n, 3) where each ray started
+    ray_directions: np.ndarray        # (n, 3) and its direction
 
     @property
     def hit(self) -> np.ndarray:
@@ -123,7 +124,7 @@ class Probe:
             getattr(self, name)[rows] = getattr(part, name)
 
 
-PROBE_FIELDS = ('interpenetration_mm', 'target_face', 'target_normals', 'target_points_mm', 'ray_origins_mm',
+PROBE_FIELDS = ('interpenetration_mm', 'target_face', 'target_points_mm', 'target_normals_local', 'ray_origins_mm',
                 'ray_directions')
 
 
@@ -135,16 +136,19 @@ def probe(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target
     (target normal along the element normal) is not a contact and counts as a miss.
     """
     rotation, translation = target_pose[:3, :3], target_pose[:3, 3]
-    local_centres = (centres_mm - translation) @ rotation
-    local_normals = normals @ rotation
-    origins = np.ascontiguousarray(local_centres - reach_mm * local_normals)
-    face, t = engine.cast(origins, np.ascontiguousarray(local_normals))
-    target_normals = np.zeros_like(normals)
-    hit = face >= 0
-    target_normals[hit] = engine._normals[face[hit]] @ rotation.T
-    facing = np.einsum('ij,ij->i', target_normals, normals) < 0
-    hit &= facing
-    face = np.where(hit, face, -1)
-    d = np.where(hit, reach_mm - t, -np.inf)
-    points = np.where(hit[:, None], origins + np.where(hit, t, 0.0)[:, None] * local_normals, np.nan)
-    return Probe(d, face, target_normals, points, origins, local_normals)
+    directions = normals @ rotation
+    origins = (centres_mm - translation) @ rotation - reach_mm * directions
+    face = engine.first_face(origins, directions)
+    hit = np.flatnonzero(face >= 0)
+    m = engine._normals[face[hit]]
+    cos = np.einsum('ij,ij->i', m, directions[hit])
+    front = cos < 0
+    hit, m, cos = hit[front], m[front], cos[front]
+    t = np.einsum('ij,ij->i', engine._v0[face[hit]] - origins[hit], m) / cos
+    n = len(centres_mm)
+    d, faces = np.full(n, -np.inf), np.full(n, -1, dtype=np.int64)
+    d[hit], faces[hit] = reach_mm - t, face[hit]
+    points, target_normals = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
+    points[hit] = origins[hit] + t[:, None] * directions[hit]
+    target_normals[hit] = m
+    return Probe(d, faces, points, target_normals, origins, directions)

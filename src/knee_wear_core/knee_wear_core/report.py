@@ -16,6 +16,20 @@ from .simulation import WearState
 from .worn import export_worn, worn_mesh
 
 
+def preload_in_background() -> None:
+    """Import the plotting stack on a daemon thread now: a run spends most of its time waiting
+    on its contact workers, when the import costs nothing, and it is half of write_outputs."""
+    import threading
+    threading.Thread(target=_import_plotting, name='preload plotting', daemon=True).start()
+
+
+def _import_plotting() -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot  # noqa: F401
+    import matplotlib.tri  # noqa: F401
+
+
 def write_json(path: Path, data: dict) -> None:
     partial = path.with_name(path.name + '.partial')
     partial.write_text(json.dumps(data, indent=2, sort_keys=True, default=float) + '\n')

@@ -10,6 +10,7 @@ creep and total damage (mm), damaged area = area of elements whose total damage 
 stated threshold (mm^2), wear volume = sum of wear depth x element area (mm^3), damage volume
 likewise, and where the maximum damage lies (element centre, surface frame).
 """
+import weakref
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -19,7 +20,7 @@ import trimesh
 from .elements import ContactElements
 from .errors import require
 from .geometry import COMPARTMENT_NAMES, Surface
-from .interpolate import inverse_distance
+from .interpolate import Interpolation, inverse_distance
 
 DEFAULT_THRESHOLD_MM = 0.01
 """Damaged-area threshold: 10 um, well below the 0.25 mm scanner deviation seed 004 used for
@@ -30,7 +31,20 @@ def vertex_damage_mm(surface: Surface, elements: ContactElements, damage_mm) -> 
     """Damage at each mesh vertex by inverse-distance weighting of the nearest element centres."""
     damage = np.asarray(damage_mm, float)
     require(damage.shape == (len(elements),), f'surface {surface.name}: need one damage value per element')
-    return inverse_distance(surface.mesh.vertices, elements.centres_mm)(damage)
+    return vertex_interpolation(surface, elements)(damage)
+
+
+_VERTEX_WEIGHTS = weakref.WeakKeyDictionary()   # mesh -> (element centres, Interpolation)
+
+
+def vertex_interpolation(surface: Surface, elements: ContactElements) -> Interpolation:
+    """The vertices' weights on the element centres, found once per geometry: a progressive run
+    publishes a worn mesh every step, and the nearest-neighbour search is most of its cost."""
+    cached = _VERTEX_WEIGHTS.get(surface.mesh)
+    if cached is None or not np.array_equal(cached[0], elements.centres_mm):
+        cached = (elements.centres_mm.copy(), inverse_distance(surface.mesh.vertices, elements.centres_mm))
+        _VERTEX_WEIGHTS[surface.mesh] = cached
+    return cached[1]
 
 
 def worn_mesh(surface: Surface, elements: ContactElements, damage_mm) -> trimesh.Trimesh:

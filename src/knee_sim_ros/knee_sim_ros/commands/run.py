@@ -8,9 +8,10 @@ import argparse
 
 from . import simulate
 
-START_DELAY_S = 0.5   # discovery (loopback, one process) settles before the first message is due
+DISCOVERY_S = 5.0     # the longest wait for the graph's publishers to match their readers
 IDLE_END_S = 3.0      # after the bag ends, the graph counts as done once idle this long
 BACKLOG = 500         # samples in flight between replay and contact node before the replay waits
+RECORD_WAIT_S = 2.0   # at the end, the longest wait for the last outputs to reach the recorder
 STALL_S = 60.0        # no sample, frame or step for this long: something is wrong, stop
 
 
@@ -23,25 +24,27 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     import time
-
-    from knee_wear_core import pipeline
-    from knee_wear_core.report import write_outputs
-
-    from ..progress import Progress
-    from .setup import prepare
     start = time.perf_counter()
-    job = prepare(args)
-    per_pass = pipeline.cycles_in_bag(job.bag, job.config)
-    from knee_wear_core.errors import require
-    require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
-    loops = -(-job.config.step_count // per_pass)
-    progress = Progress('run', job.config.step_count)
-    graph = Graph(job, args.rate, loops)
-    try:
-        graph.spin(progress)
-    finally:
-        progress.close()
-        graph.close()
+    from .workers import EarlyPool
+    with EarlyPool(args) as early:
+        from knee_wear_core import pipeline
+        from knee_wear_core.errors import require
+        from knee_wear_core.report import preload_in_background, write_outputs
+
+        from ..progress import Progress
+        from .setup import prepare
+        job = prepare(args)
+        progress = Progress('run', job.config.step_count)
+        graph = Graph(job, early.match(job.config))
+        try:
+            per_pass = pipeline.cycles_in_bag(job.bag, job.config)
+            require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
+            graph.add_replay(args.rate, loops=-(-job.config.step_count // per_pass))
+            preload_in_background()
+            graph.spin(progress)
+        finally:
+            progress.close()
+            graph.close()
     summary = pipeline.summary(job.config, graph.wear.joint, graph.wear.state, graph.contact.frames_out)
     summary['wall_time_s'] = time.perf_counter() - start
     for path in write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves):
@@ -53,50 +56,55 @@ def run(args) -> int:
 class Graph:
     """The three nodes and the recorder, on one SingleThreadedExecutor in a private context."""
 
-    def __init__(self, job, rate: float, loops: int):
+    def __init__(self, job, pool=None):
         import shutil
-        import time
 
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.experimental import EventsExecutor
 
         from ..contact_node import ContactNode
         from ..recorder import OutputRecorder
-        from ..replay_node import ReplayNode
         from ..wear_node import WearNode
         from ..rosgraph_params import as_parameters, output_topics
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        from rclpy.experimental import EventsExecutor
         self.executor = EventsExecutor(context=self.context)
-        self.nodes = []
+        self.nodes, self.replay, self.job = [], None, job
         job.out.mkdir(parents=True, exist_ok=True)
         state_dir = job.out / 'state'
         shutil.rmtree(state_dir, ignore_errors=True)
         bag_dir = job.out / 'outputs'
         shutil.rmtree(bag_dir, ignore_errors=True)
         params = job.node_parameters
-        quiet = {'context': self.context, 'start_parameter_services': False}  # fewer entities to wait on
-        self.wear = self._add(WearNode(**quiet, parameter_overrides=as_parameters(
+        self.quiet = {'context': self.context, 'start_parameter_services': False}  # fewer entities to wait on
+        self.contact = self._add(ContactNode(**self.quiet, pool=pool,
+                                             parameter_overrides=as_parameters(params['contact_node'])))
+        self.wear = self._add(WearNode(**self.quiet, parameter_overrides=as_parameters(
             {**params['wear_node'], 'state_dir': str(state_dir)})))
-        self.contact = self._add(ContactNode(**quiet, parameter_overrides=as_parameters(params['contact_node'])))
         sizes = {s.name: len(s.elements) for s in self.wear.joint.surfaces}
-        self.recorder = self._add(OutputRecorder(bag_dir, output_topics(self.wear.joint), job.config.frames_per_cycle,
-                                                 sizes, context=self.context, start_parameter_services=False))
-        replay = {**params['replay_node'], 'bag': str(job.bag.path), 'rate': float(rate),
-                  'loop': loops > 1, 'loops': int(loops), 'start_time_ns': time.time_ns() + int(START_DELAY_S * 1e9),
-                  # a reliable reader that falls behind must never lose a sample: keep the whole replay
-                  'history_depth': int(job.bag.message_count * loops), 'precise_timing': False}
-        known = {'bag', 'rate', 'loop', 'loops', 'start_offset', 'delay', 'playback_duration', 'topics', 'remap',
-                 'start_paused', 'clock_frequency', 'qos_profile_overrides_path', 'start_time_ns', 'publish_experiment',
-                 'history_depth', 'precise_timing'}
-        self.replay = self._add(ReplayNode(**quiet, parameter_overrides=as_parameters(
-            {k: v for k, v in replay.items() if k in known})))
-        self.replay.backpressure = self._keeping_up
+        self.topics = output_topics(self.wear.joint)
+        self.recorder = self._add(OutputRecorder(bag_dir, self.topics, job.config.frames_per_cycle,
+                                                 sizes, **self.quiet))
         self.out = job.out
         self.curves = None
         from knee_wear_core import pipeline
         self.streams = set(pipeline.topics(job.config))
+
+    def add_replay(self, rate: float, loops: int) -> None:
+        """The replay, paused until every publisher of the graph has its readers (spin starts it)."""
+        from ..replay_node import ReplayNode
+        from ..rosgraph_params import as_parameters
+        job = self.job
+        replay = {**job.node_parameters['replay_node'], 'bag': str(job.bag.path), 'rate': float(rate),
+                  'loop': loops > 1, 'loops': int(loops), 'start_paused': True,
+                  # a reliable reader that falls behind must never lose a sample: keep the whole replay
+                  'history_depth': int(job.bag.message_count * loops), 'precise_timing': False}
+        known = {'bag', 'rate', 'loop', 'loops', 'start_offset', 'delay', 'playback_duration', 'topics', 'remap',
+                 'start_paused', 'clock_frequency', 'qos_profile_overrides_path', 'publish_experiment',
+                 'history_depth', 'precise_timing'}
+        self.replay = self._add(ReplayNode(**self.quiet, parameter_overrides=as_parameters(
+            {k: v for k, v in replay.items() if k in known})))
+        self.replay.backpressure = self._keeping_up
 
     def _add(self, node):
         self.nodes.append(node)
@@ -110,6 +118,7 @@ class Graph:
         with a warning rather than waited on for ever.
         """
         import time
+        self._start_playback()
         idle_since, seen, changed = None, None, time.monotonic()
         while not self.wear.finished.is_set():
             self.executor.spin_once(timeout_sec=0.02)
@@ -130,11 +139,31 @@ class Graph:
             elif now - idle_since > IDLE_END_S:
                 break
         self.wear.flush()
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:  # let the last latched outputs reach the recorder
-            self.executor.spin_once(timeout_sec=0.02)
+        end = time.monotonic() + RECORD_WAIT_S
+        while time.monotonic() < end and not self._recorded_everything():
+            self.executor.spin_once(timeout_sec=0.01)
         progress.update(self.wear.state.step)
         self.curves = self.recorder.last_cycle()
+
+    def _start_playback(self) -> None:
+        """Play once every stream and output publisher is matched with its readers (volatile
+        topics lose what is published before), or after DISCOVERY_S at the latest."""
+        import time
+        wanted = [(self.replay.publishers_by_topic[t], 1) for t in self.streams if t in self.replay.publishers_by_topic]
+        for name, publishers in self.contact.pub.items():
+            wanted += [(publishers['elements'], 2), (publishers['summary'], 1), (publishers['wrench'], 1)]
+        wanted.append((self.contact.pose_pub, 1))
+        end = time.monotonic() + DISCOVERY_S
+        while time.monotonic() < end and any(p.get_subscription_count() < n for p, n in wanted):
+            self.executor.spin_once(timeout_sec=0.01)
+        self.replay.resume()
+
+    def _recorded_everything(self) -> bool:
+        """The recorder has every frame output and the wear node's latest latched messages."""
+        latest = self.wear.last_published
+        return all(self.recorder.last.get(topic) == data for topic, data in latest.items()) and \
+            all(self.recorder.counts[topic] >= self.contact.frames_out
+                for topic, (_, _, latched) in self.topics.items() if not latched)
 
     def _keeping_up(self) -> bool:
         """Replay waits while the contact node has more than BACKLOG samples not yet taken from DDS."""
@@ -150,7 +179,7 @@ class Graph:
         import os
 
         import rclpy
-        for node in reversed(self.nodes):
+        for node in reversed(self.nodes):  # the replay first
             getattr(node, 'stop', lambda: None)()
         self.recorder.close()
         for node in self.nodes:

@@ -19,17 +19,23 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     import time
-
-    from knee_wear_core import pipeline
-    from knee_wear_core.report import write_outputs
-
-    from ..progress import Progress
-    from .setup import prepare
     start = time.perf_counter()
-    job = prepare(args)
-    progress = Progress('simulate', job.config.step_count)
-    outcome = pipeline.simulate_bag(job.bag, job.config, job.joint, progress.update)
-    progress.close()
+    from .workers import EarlyPool
+    with EarlyPool(args) as early:
+        from knee_wear_core import pipeline
+        from knee_wear_core.report import preload_in_background, write_outputs
+
+        from ..progress import Progress
+        from .setup import prepare
+        job = prepare(args)
+        pool = early.match(job.config)
+        progress = Progress('simulate', job.config.step_count)
+        if pool:
+            preload_in_background()
+        try:
+            outcome = pipeline.simulate_bag(job.bag, job.config, job.joint, progress.update, pool)
+        finally:
+            progress.close()
     summary = pipeline.summary(job.config, job.joint, outcome.state, outcome.frames)
     summary['wall_time_s'] = time.perf_counter() - start
     curves = outcome.cycle_summaries[-1] if outcome.cycle_summaries else None

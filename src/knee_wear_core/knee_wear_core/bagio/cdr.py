@@ -52,6 +52,15 @@ class _Cursor:
         return chunk
 
 
+def header_stamp_ns(data: bytes) -> int:
+    """header.stamp of a message whose first field is a std_msgs/Header, without decoding it."""
+    cursor = _Cursor(data)
+    try:
+        return int(cursor.unpack('i', 4)) * 1_000_000_000 + int(cursor.unpack('I', 4))
+    except struct.error:
+        raise InputError(f'message of {len(data)} bytes is too short for a header stamp') from None
+
+
 def decode(types: MessageTypes, data: bytes):
     """CDR bytes to nested SimpleNamespace objects; InputError when the bytes do not fit."""
     cursor = _Cursor(data)

@@ -1,0 +1,40 @@
+"""The contact worker processes of `knee-sim run` and `simulate`, started first thing.
+
+They import the engines (about half a second each) while the command itself imports and sets
+up, so they are warm by the first cycle. Nothing heavy is imported here.
+"""
+
+
+class EarlyPool:
+    """with EarlyPool(args) as early: ... pool = early.match(config) ...: closed at the end."""
+
+    def __init__(self, args):
+        from knee_wear_core.parallel import DEFAULT_WORKERS, ContactPool
+        workers = DEFAULT_WORKERS  # --set contact_workers=N (the last one) overrides it
+        for item in args.set:
+            name, _, text = item.partition('=')
+            if name == 'contact_workers' and text.isdigit():
+                workers = int(text)
+        self.pool = ContactPool(workers) if workers > 0 else None
+
+    def match(self, config):
+        """This pool if the config wants as many workers (a params file may want another)."""
+        wanted = config.contact_workers
+        if (self.pool.workers if self.pool else 0) != wanted:
+            from knee_wear_core.pipeline import contact_pool
+            self.close()
+            self.pool = contact_pool(config)
+        elif self.pool is not None:
+            self.pool.warm(config)
+        return self.pool
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.close()
+            self.pool = None
+
+    def __enter__(self) -> 'EarlyPool':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
