@@ -15,7 +15,7 @@ from knee_wear_core.joint import Joint, WearSurface
 from knee_wear_core.pressure import Material
 from knee_wear_core.profiles import dm_gait_cycle
 from knee_wear_core.raycast import probe
-from knee_wear_core.transforms import pose_matrix
+from knee_wear_core.transforms import homogeneous, pose_matrix
 from shapes import flat_layer, sphere_cap
 
 UHMWPE = Material(463.0, 0.46)
@@ -39,17 +39,23 @@ def test_every_frame_equals_a_full_cast_at_its_solved_pose(dm_cycle_results):
 
 
 def test_the_cycle_casts_fewer_rays_than_elements_per_frame(dm_cycle_results, monkeypatch):
-    """The point of the bound: after the first frame, most elements are never cast."""
+    """The point of the bound: after the first cast, most elements are not cast again."""
     import knee_wear_core.contact as contact
+    import knee_wear_core.raycast as raycast
     pair, results = dm_cycle_results
     counts = []
-    real = contact.probe
-    monkeypatch.setattr(contact, 'probe', lambda centres, *a: counts.append(len(centres)) or real(centres, *a))
-    joint = Joint(WearSurface(pair, 2.2e-7), free=('si', 'vv'), medial_fraction=0.7)
-    joint.run_cycle_with_results(dm_gait_cycle(load=True))
-    per_frame = sum(counts) / len(results)
-    assert per_frame < 0.9 * len(pair.elements) * len(counts) / len(results)
+    real = raycast.probe_rays
+
+    def counted(origins, *args):
+        counts.append(len(origins))
+        return real(origins, *args)
+    monkeypatch.setattr(raycast, 'probe_rays', counted)
+    monkeypatch.setattr(contact, 'probe_rays', counted)
+    Joint(WearSurface(pair, 2.2e-7), free=('si', 'vv'), medial_fraction=0.7).run_cycle_with_results(
+        dm_gait_cycle(load=True))
     assert counts[0] == len(pair.elements)
+    assert np.mean(counts) < 0.5 * len(pair.elements)
+    assert len(counts) < 4 * len(results)
 
 
 def _moved(pose, shift, angles_deg):
@@ -67,7 +73,7 @@ def test_prediction_is_exact_on_a_flat_target():
     origins = elements.centres_mm - pair.reach_mm * elements.normals
     for shift, angles in [([0.4, -0.2, 0.1], [0, 0, 0]), ([1.0, 0.5, -0.2], [2.0, -1.0, 5.0])]:
         pose = _moved(start, shift, angles)
-        guess = predict(last, elements.normals, origins, pose, pair.reach_mm)
+        guess = predict(last, elements.normals, homogeneous(origins), pose, pair.reach_mm)
         truth = probe(elements.centres_mm, elements.normals, pair.engine, pose, pair.reach_mm)
         both = last.hit & truth.hit
         assert both.sum() > 0.9 * len(elements)
@@ -83,7 +89,7 @@ def test_bound_is_never_below_the_truth_on_the_dm_femur(shift, angles):
     start = dm_gait_cycle(load=False).poses[10]
     last = probe(elements.centres_mm, elements.normals, pair.engine, start, pair.reach_mm)
     pose = _moved(start, shift, angles)
-    guess = predict(last, elements.normals, elements.centres_mm - pair.reach_mm * elements.normals,
+    guess = predict(last, elements.normals, homogeneous(elements.centres_mm - pair.reach_mm * elements.normals),
                     pose, pair.reach_mm)
     truth = probe(elements.centres_mm, elements.normals, pair.engine, pose, pair.reach_mm)
     bounded = truth.hit & np.isfinite(guess.bound_mm)

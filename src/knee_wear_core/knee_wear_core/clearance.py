@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .raycast import Probe
+from .transforms import dot_rows, into_frame_matrix
 
 CLEARANCE_MM = 0.25
 """Elements closer than this to contact (by their bound) are cast and form load mode's linear
@@ -36,25 +37,26 @@ class Prediction:
     bound_mm: np.ndarray              # upper bound of the true value; +inf: none, cast the element
 
 
-def predict(last: Probe, normals: np.ndarray, ray_origins_mm: np.ndarray, target_pose: np.ndarray,
+def predict(last: Probe, normals: np.ndarray, ray_origins_h: np.ndarray, target_pose: np.ndarray,
             reach_mm: float, radius_mm: float = SMALLEST_RADIUS_MM) -> Prediction:
     """Interpenetration and its upper bound at target_pose from each element's last ray (mm).
 
     The bound holds where the target bends no tighter than radius_mm: on articular surfaces
     near contact, not necessarily at a component's rim or in a notch (tested on the DM femur).
-    ray_origins_mm: each element's ray origin in the casting frame (centre - reach * normal).
-    A bound of -inf: the last ray missed the target and has barely moved since.
+    ray_origins_h: each element's ray origin in the casting frame (centre - reach * normal),
+    homogeneous (transforms.homogeneous). A bound of -inf: the last ray missed the target and
+    has barely moved since.
     """
-    rotation, translation = target_pose[:3, :3], target_pose[:3, 3]
-    directions = normals @ rotation                      # the rays now, in the target frame
-    origins = (ray_origins_mm - translation) @ rotation
+    directions = normals @ target_pose[:3, :3]           # the rays now, in the target frame (unit)
+    origins = ray_origins_h @ into_frame_matrix(target_pose)
     m = last.target_normals_local                        # NaN where the last ray missed
     to_point = last.target_points_mm - origins
-    cos = np.einsum('ij,ij->i', m, directions)
+    cos = dot_rows(m, directions)
     facing = cos < -GRAZING
-    along = np.einsum('ij,ij->i', m, to_point) / np.where(facing, cos, -1.0)
-    off = to_point - along[:, None] * directions         # from the ray's foot on that plane to the old hit
-    slip2 = np.einsum('ij,ij->i', off, off)
+    along_ray = dot_rows(to_point, directions)
+    along = dot_rows(m, to_point) / np.where(facing, cos, -1.0)
+    # the slip: from the ray's foot on the moved plane to the old hit point, squared
+    slip2 = np.maximum(dot_rows(to_point, to_point) - 2 * along * along_ray + along * along, 0.0)
     planar = np.where(facing, reach_mm - along, -np.inf)
     bound = np.where(facing & (slip2 <= SLIP_LIMIT_MM ** 2), planar + slip2 / (2 * radius_mm) / np.abs(cos), np.inf)
     miss = np.flatnonzero(last.target_face < 0)

@@ -14,8 +14,8 @@ from .errors import InputError, require
 from .geometry import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
-from .raycast import ENGINES, Probe, make_engine, probe
-from .transforms import axis_angle_matrix
+from .raycast import ENGINES, Probe, make_engine, probe, probe_rays
+from .transforms import axis_angle_matrix, dot_rows, homogeneous
 
 FREE_DOFS = ('si', 'vv', 'ml')
 
@@ -227,7 +227,7 @@ class _LoadSolver:
     def _compute_static(pair, free, medial_fraction) -> dict:
         e, axis = pair.elements, pair.load_axis
         out = {'axis': axis, 'centre': e.centres_mm.T @ e.areas_mm2 / e.areas_mm2.sum(),
-               'ray_origins': e.centres_mm - pair.reach_mm * e.normals, 'medial_mask': e.compartment == 1,
+               'ray_origins': homogeneous(e.centres_mm - pair.reach_mm * e.normals), 'medial_mask': e.compartment == 1,
                'compartments': [e.compartment == code for code in np.unique(e.compartment)],
                'axial_weight': e.areas_mm2 * (e.normals @ axis), 'ml_weight': None}
         medial = pair.casting.medial_direction
@@ -328,7 +328,7 @@ class _LoadSolver:
         if found is not None:
             clear = self._predict(pose, found).bound_mm - e.damage_mm  # target damage only adds clearance
             cast = np.flatnonzero(clear > self._threshold(clear, self.compartments))
-            found.update(cast, probe(e.centres_mm[cast], e.normals[cast], pair.engine, pose, pair.reach_mm))
+            found.update(cast, probe_rays(self.ray_origins[cast], e.normals[cast], pair.engine, pose, pair.reach_mm))
             near = self._near(found, cast)
             if len(near):
                 return found, near

@@ -9,6 +9,7 @@ forked (the parent may be running DDS threads), and import the engines as soon a
 so a pool made early is warm by the first cycle.
 """
 import multiprocessing
+import os
 import signal
 from concurrent.futures import ProcessPoolExecutor
 
@@ -16,6 +17,10 @@ from .errors import require  # nothing heavy: a command makes its pool before it
 
 DEFAULT_WORKERS = 2
 """Worker processes by default (PipelineConfig.contact_workers): this machine class has two cores."""
+
+NICENESS = 5
+"""Workers yield the CPU to their parent: in knee-sim run it takes in the 1 kHz streams and runs
+the executor that carries each cycle's results on, work the next cycle waits for."""
 
 _joints = {}   # in a worker: recipe -> the joint it builds
 
@@ -55,6 +60,7 @@ class ContactPool:
 
 def _start() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    os.nice(NICENESS)
     from . import pipeline, studies  # noqa: F401  (the engines' imports are most of a cold start)
 
 

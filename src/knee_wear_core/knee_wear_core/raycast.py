@@ -12,6 +12,7 @@ import numpy as np
 import trimesh
 
 from .errors import InputError
+from .transforms import dot_rows, homogeneous, into_frame_matrix
 
 ENGINES = ('embree', 'trimesh')
 
@@ -135,20 +136,27 @@ def probe(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target
     target_pose is the target frame in the casting frame. A hit on the back of the target
     (target normal along the element normal) is not a contact and counts as a miss.
     """
-    rotation, translation = target_pose[:3, :3], target_pose[:3, 3]
-    directions = normals @ rotation
-    origins = (centres_mm - translation) @ rotation - reach_mm * directions
+    return probe_rays(homogeneous(centres_mm - reach_mm * normals), normals, engine, target_pose, reach_mm)
+
+
+def probe_rays(ray_origins_h: np.ndarray, normals: np.ndarray, engine: RayEngine, target_pose: np.ndarray,
+               reach_mm: float) -> Probe:
+    """probe() of rays given by their origins (casting frame, homogeneous: load mode keeps them)."""
+    directions = normals @ target_pose[:3, :3]
+    origins = ray_origins_h @ into_frame_matrix(target_pose)
     face = engine.first_face(origins, directions)
     hit = np.flatnonzero(face >= 0)
     m = engine._normals[face[hit]]
-    cos = np.einsum('ij,ij->i', m, directions[hit])
+    hit_directions = directions[hit]
+    cos = dot_rows(m, hit_directions)
     front = cos < 0
-    hit, m, cos = hit[front], m[front], cos[front]
-    t = np.einsum('ij,ij->i', engine._v0[face[hit]] - origins[hit], m) / cos
-    n = len(centres_mm)
+    hit, m, cos, hit_directions = hit[front], m[front], cos[front], hit_directions[front]
+    hit_origins = origins[hit]
+    t = dot_rows(engine._v0[face[hit]] - hit_origins, m) / cos
+    n = len(normals)
     d, faces = np.full(n, -np.inf), np.full(n, -1, dtype=np.int64)
     d[hit], faces[hit] = reach_mm - t, face[hit]
     points, target_normals = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
-    points[hit] = origins[hit] + t[:, None] * directions[hit]
+    points[hit] = hit_origins + t[:, None] * hit_directions
     target_normals[hit] = m
     return Probe(d, faces, points, target_normals, origins, directions)

@@ -92,3 +92,24 @@ def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:
         q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
     q = np.array(q)
     return q if q[3] >= 0 else -q
+
+
+# Row-wise helpers for (n, 3) arrays in the contact hot path. Broadcasting a 3-vector over
+# (n, 3), or einsum over rows, runs numpy's inner loop three elements at a time; these keep it
+# over n, which is two to four times faster for a few thousand elements.
+
+def homogeneous(points: np.ndarray) -> np.ndarray:
+    """(n, 4): the points with a column of ones, for into_frame_matrix."""
+    return np.hstack([points, np.ones((len(points), 1))])
+
+
+def into_frame_matrix(pose: np.ndarray) -> np.ndarray:
+    """(4, 3) M such that homogeneous(p) @ M = (p - t) @ R: points given where `pose` (R, t)
+    places a frame, expressed in that frame."""
+    rotation, translation = pose[:3, :3], pose[:3, 3]
+    return np.vstack([rotation, -translation @ rotation])
+
+
+def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n,): the dot product of each row of two (n, 3) arrays."""
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
