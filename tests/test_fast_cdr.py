@@ -32,3 +32,86 @@ def test_marker_round_trips_with_every_other_field_kept(count, frame):
     np.testing.assert_array_equal(np.reshape([[p.x, p.y, p.z] for p in back.points], (-1, 3)), points)
     np.testing.assert_array_equal(np.reshape([[c.r, c.g, c.b, c.a] for c in back.colors], (-1, 4)).astype(np.float32),
                                   colours)
+
+
+def test_cloud_round_trips_through_rclpy_as_conversions_cloud_builds_it():
+    from sensor_msgs.msg import PointCloud2
+
+    from knee_sim_ros.conversions import cloud
+    from knee_sim_ros.fast_cdr import cloud_cdr
+    rng = np.random.default_rng(3)
+    for frame, count in [('tibial_insert', 0), ('patella', 1), ('ab', 57)]:
+        fields = {name: rng.random(count) for name in ('x', 'y', 'z', 'pressure', 'index')}
+        built = cloud_cdr(frame, 1_234_567_891_234, list(fields), np.column_stack(list(fields.values())) if count
+                          else np.zeros((0, len(fields))))
+        assert deserialize_message(built, PointCloud2) == cloud(frame, 1_234_567_891_234, fields)
+
+
+def test_raw_cloud_reads_what_rclpy_writes():
+    from rclpy.serialization import serialize_message
+
+    from knee_sim_ros.conversions import checked_fields, cloud
+    from knee_sim_ros.fast_cdr import RawCloud
+    fields = {'pressure': np.arange(4.0), 'index': np.array([3.0, 1.0, 0.0, 7.0]), 'cycle': np.zeros(4)}
+    raw = RawCloud(serialize_message(cloud('tibial_insert', 5_000_000_007, fields)))
+    assert (raw.stamp_ns, raw.frame_id, raw.width, raw.height) == (5_000_000_007, 'tibial_insert', 4, 1)
+    read = checked_fields(raw, ('pressure', 'cycle'), 8, indexed=True)
+    np.testing.assert_array_equal(read['index'], fields['index'])
+
+
+@pytest.mark.parametrize('cut', [3, 20, 60])
+def test_a_truncated_cloud_is_refused_with_a_reason(cut):
+    from rclpy.serialization import serialize_message
+
+    from knee_sim_ros.conversions import cloud
+    from knee_sim_ros.fast_cdr import RawCloud
+    from knee_wear_core.errors import InputError
+    data = serialize_message(cloud('tibial_insert', 1, {'pressure': np.ones(5)}))
+    with pytest.raises(InputError):
+        RawCloud(data[:cut])
+
+
+def test_diagnostic_array_round_trips_through_rclpy():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from knee_sim_ros.fast_cdr import diagnostic_array_cdr
+    statuses = [(0, 'tibial_insert/total', 'contact', 'tibial_insert', [('frame', '3'), ('total_force_n', '1999.5')]),
+                (0, 'tibial_insert/medial', 'no contact', 'tibial_insert', []),
+                (2, 'x/y', 'é', 'h', [('k', '')])]
+    back = deserialize_message(diagnostic_array_cdr('tibial_insert', 5_000_000_123, statuses), DiagnosticArray)
+    expected = DiagnosticArray()
+    expected.header.frame_id, expected.header.stamp.sec, expected.header.stamp.nanosec = 'tibial_insert', 5, 123
+    expected.status = [DiagnosticStatus(level=bytes([level]), name=name, message=message, hardware_id=hardware,
+                                        values=[KeyValue(key=k, value=v) for k, v in values])
+                       for level, name, message, hardware, values in statuses]
+    assert back == expected
+
+
+def test_joint_state_reader_gives_rclpy_s_channels_for_every_shipped_sample():
+    from sensor_msgs.msg import JointState
+
+    from knee_sim_ros.fast_cdr import JointStateReader
+    from knee_wear_core.bagio import open_bag
+    from knee_wear_core.samples import actuator_channels, stamp_ns
+    read = JointStateReader()
+    for raw in open_bag('bags/dm_simulator_gait').messages(['/knee_sim/actuators']):
+        msg = deserialize_message(raw.data, JointState)
+        t_ns, names, positions, efforts = read(raw.data)
+        assert t_ns == stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        assert actuator_channels(names, positions, efforts) == actuator_channels(msg.name, msg.position, msg.effort)
+
+
+def test_joint_state_reader_follows_changed_names_and_refuses_short_bytes():
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from knee_sim_ros.fast_cdr import JointStateReader
+    from knee_wear_core.errors import InputError
+    read = JointStateReader()
+    first = JointState(name=['flexion', 'axial_force'], position=[0.5, float('nan')], effort=[float('nan'), 900.0])
+    second = JointState(name=['ap_translation'], position=[0.002], velocity=[0.1], effort=[float('nan')])
+    assert read(serialize_message(first))[1] == ('flexion', 'axial_force')
+    _, names, positions, _ = read(serialize_message(second))
+    assert names == ('ap_translation',) and list(positions) == [0.002]
+    with pytest.raises(InputError):
+        read(serialize_message(first)[:30])

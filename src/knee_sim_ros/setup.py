@@ -23,7 +23,7 @@ setup(
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
-            'knee-sim = knee_sim_ros.cli:main',
+            'knee-sim = knee_sim_ros.cli:console_main',
             'replay_node = knee_sim_ros.replay_node:main',
             'contact_node = knee_sim_ros.contact_node:main',
             'wear_node = knee_sim_ros.wear_node:main',

@@ -50,5 +50,15 @@ def main(argv=None) -> int:
         return 130
 
 
+def console_main() -> None:
+    """The `knee-sim` executable: main(), then an immediate exit. By then every file the command
+    wrote is closed and its worker processes have ended; tearing down rclpy, DDS and the imported
+    libraries would only add a quarter of a second to every run."""
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == '__main__':
     sys.exit(main())

@@ -12,7 +12,7 @@ import queue
 import threading
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TransformStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -22,13 +22,17 @@ from knee_wear_core import pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.samples import actuator_channels, pose_mm, stamp_ns
 
-from .conversions import checked_fields, cloud, pose_mm_to_transform, stamp
+from .conversions import checked_fields, pose_mm_to_transform, stamp
+from .fast_cdr import JointStateReader, RawCloud, cloud_cdr, diagnostic_array_cdr
 from .experiment import LATCHED, ExperimentListener
 from .pipeline_params import declare_pipeline, surface_topic
 
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 OUTPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 MM, MPA = 1e-3, 1e6
+OK = DiagnosticStatus.OK[0]   # byte constant
+ELEMENT_FIELDS = ['x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
+                  'sliding_velocity_z', 'area', 'index', 'cycle']   # docs/streams.md; SI
 
 
 class ContactNode(Node):
@@ -58,10 +62,11 @@ class ContactNode(Node):
         self.experiment = ExperimentListener(self, self._start_framing)
         if self.config.pose_source == 'fluoroscopy':
             self.create_subscription(TransformStamped, self.config.preset.pose_topic, self._on_pose, STREAM_QOS)
-        self.create_subscription(JointState, pipeline.ACTUATOR_TOPIC, self._on_actuators, STREAM_QOS)
+        self._joint_state = JointStateReader()
+        self.create_subscription(JointState, pipeline.ACTUATOR_TOPIC, self._on_actuators, STREAM_QOS, raw=True)
         for surface in self.joint.surfaces:
             self.create_subscription(PointCloud2, surface_topic(surface.name, 'damage', 'wear'),
-                                     lambda msg, name=surface.name: self._on_damage(name, msg), LATCHED)
+                                     lambda data, name=surface.name: self._on_damage(name, data), LATCHED, raw=True)
         self._worker = threading.Thread(target=self._work, name='contact', daemon=True)
         self._worker.start()
 
@@ -96,10 +101,15 @@ class ContactNode(Node):
         self._feed('pose', stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
                    pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
 
-    def _on_actuators(self, msg: JointState) -> None:
+    def _on_actuators(self, data: bytes) -> None:
+        """Taken raw: at 1 kHz rclpy's message objects cost twice what the channels need."""
         self._count(pipeline.ACTUATOR_TOPIC)
-        self._feed('actuators', stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
-                   actuator_channels(msg.name, msg.position, msg.effort))
+        try:
+            t_ns, names, positions, efforts = self._joint_state(data)
+        except InputError as error:
+            self.get_logger().error(f'actuator sample refused: {error}')
+            return
+        self._feed('actuators', t_ns, actuator_channels(names, positions, efforts))
 
     def _feed(self, kind: str, t_ns: int, value) -> None:
         if self._framer is None:
@@ -115,9 +125,9 @@ class ContactNode(Node):
                 self.idle.clear()
                 self._cycles.put(cycle)
 
-    def _on_damage(self, name: str, msg: PointCloud2) -> None:
+    def _on_damage(self, name: str, data: bytes) -> None:
         try:
-            fields = checked_fields(msg, ('step', 'wear_depth', 'creep'), self._sizes[name])
+            fields = checked_fields(RawCloud(data), ('step', 'wear_depth', 'creep'), self._sizes[name])
         except InputError as error:
             self.get_logger().error(f'{name}: damage cloud refused: {error}')
             return
@@ -206,20 +216,19 @@ class ContactNode(Node):
         e = surface.elements
         rows = np.flatnonzero(contact.frames.pressure_mpa[i] > 0)
         velocity = contact.sliding_velocity_mm_s[i, rows] * MM
-        centres = e.centres_mm[rows] * MM
-        publishers = self.pub[surface.name]
-        publishers['elements'].publish(cloud(surface.name, t_ns, {
-            'x': centres[:, 0], 'y': centres[:, 1], 'z': centres[:, 2],
-            'pressure': contact.frames.pressure_mpa[i, rows] * MPA,
-            'sliding_velocity': np.linalg.norm(velocity, axis=1),
-            'sliding_velocity_x': velocity[:, 0], 'sliding_velocity_y': velocity[:, 1],
-            'sliding_velocity_z': velocity[:, 2], 'area': e.areas_mm2[rows] * MM * MM,
-            'index': rows.astype(float), 'cycle': np.full(len(rows), float(cycle))}))
+        data = np.empty((len(rows), len(ELEMENT_FIELDS)))
+        data[:, 0:3] = e.centres_mm[rows] * MM
+        data[:, 3] = contact.frames.pressure_mpa[i, rows] * MPA
+        data[:, 4] = np.linalg.norm(velocity, axis=1)
+        data[:, 5:8] = velocity
+        data[:, 8] = e.areas_mm2[rows] * MM * MM
+        data[:, 9], data[:, 10] = rows, cycle
+        self.pub[surface.name]['elements'].publish(cloud_cdr(surface.name, t_ns, ELEMENT_FIELDS, data))
 
     def _publish_summary(self, surface, contact, i: int, t_ns: int) -> None:
         publishers = self.pub[surface.name]
         result = contact.results[i]
-        publishers['summary'].publish(summary_message(surface.name, result, t_ns, i))
+        publishers['summary'].publish(diagnostic_array_cdr(surface.name, t_ns, summary_statuses(surface.name, result, i)))
         wrench = WrenchStamped()
         wrench.header.frame_id, wrench.header.stamp = surface.name, stamp(t_ns)
         f, m = result.summary.force_n, result.summary.moment_nmm * MM
@@ -237,22 +246,20 @@ class ContactNode(Node):
         self._pool = None
 
 
-def summary_message(name: str, result, t_ns: int, frame: int) -> DiagnosticArray:
-    """Per surface and compartment: force (N), moment (N m), area (m^2), peak and mean (Pa), COP (m)."""
-    array = DiagnosticArray()
-    array.header.stamp, array.header.frame_id = stamp(t_ns), name
-    groups = {'total': result.summary, **result.compartments}
-    for group, s in groups.items():
+def summary_statuses(name: str, result, frame: int) -> list:
+    """The summary's DiagnosticStatus entries (fast_cdr.diagnostic_array_cdr), one per surface and
+    compartment: force (N), moment (N m), area (m^2), peak and mean (Pa), COP (m)."""
+    statuses = []
+    for group, s in {'total': result.summary, **result.compartments}.items():
         values = {'frame': frame, 'total_force_n': s.total_force_n, 'contact_area_m2': s.contact_area_mm2 * 1e-6,
                   'peak_pressure_pa': s.peak_pressure_mpa * MPA, 'mean_pressure_pa': s.mean_pressure_mpa * MPA,
                   'elements_in_contact': s.elements_in_contact}
         values.update({f'force_{a}_n': float(v) for a, v in zip('xyz', s.force_n)})
         values.update({f'moment_{a}_nm': float(v) * MM for a, v in zip('xyz', s.moment_nmm)})
         values.update({f'cop_{a}_m': float(v) * MM for a, v in zip('xyz', s.cop_mm)})
-        array.status.append(DiagnosticStatus(level=DiagnosticStatus.OK, name=f'{name}/{group}', hardware_id=name,
-                                             message='contact' if s.total_force_n > 0 else 'no contact',
-                                             values=[KeyValue(key=k, value=repr(float(v))) for k, v in values.items()]))
-    return array
+        statuses.append((OK, f'{name}/{group}', 'contact' if s.total_force_n > 0 else 'no contact', name,
+                         [(key, repr(float(value))) for key, value in values.items()]))
+    return statuses
 
 
 def main(args=None):

@@ -71,3 +71,199 @@ def _sequences_offset(marker: Marker) -> int:
     offset += 1
     offset += -offset % 4
     return offset + len(HEADER)
+
+
+class _Writer:
+    """Little-endian CDR body: each primitive aligned to its size from the start of the body."""
+
+    def __init__(self):
+        self.body = bytearray()
+
+    def align(self, size: int) -> None:
+        self.body += _pad(len(self.body), size)
+
+    def u32(self, value: int) -> None:
+        self.align(4)
+        self.body += int(value).to_bytes(4, 'little')
+
+    def u8(self, value: int) -> None:
+        self.body.append(int(value))
+
+    def string(self, text: str) -> None:
+        data = text.encode() + b'\x00'
+        self.u32(len(data))
+        self.body += data
+
+    def header(self, frame_id: str, t_ns: int) -> None:
+        sec, nanosec = divmod(int(t_ns), 1_000_000_000)
+        self.body += int(sec).to_bytes(4, 'little', signed=True) + int(nanosec).to_bytes(4, 'little')
+        self.string(frame_id)
+
+    def bytes(self) -> bytes:
+        return HEADER + bytes(self.body)
+
+
+FLOAT64 = 8  # sensor_msgs/PointField.FLOAT64
+
+
+def cloud_cdr(frame_id: str, t_ns: int, names: list[str], data: np.ndarray) -> bytes:
+    """sensor_msgs/PointCloud2 of float64 fields, columns of data (n, len(names)) in that order:
+    the bytes rclpy makes of conversions.cloud(), without a Python object per field."""
+    data = np.ascontiguousarray(data, '<f8')
+    count, step = len(data), 8 * len(names)
+    out = _Writer()
+    out.header(frame_id, t_ns)
+    out.u32(1)
+    out.u32(count)
+    out.u32(len(names))
+    for i, name in enumerate(names):
+        out.string(name)
+        out.u32(8 * i)
+        out.u8(FLOAT64)
+        out.u32(1)
+    out.u8(0)                 # is_bigendian
+    out.u32(step)
+    out.u32(step * count)
+    out.u32(step * count)     # data: uint8[]
+    out.body += data.tobytes()
+    out.u8(1)                 # is_dense
+    return out.bytes()
+
+
+def diagnostic_array_cdr(frame_id: str, t_ns: int, statuses) -> bytes:
+    """diagnostic_msgs/DiagnosticArray from (level, name, message, hardware_id, [(key, value)])."""
+    out = _Writer()
+    out.header(frame_id, t_ns)
+    out.u32(len(statuses))
+    for level, name, message, hardware_id, values in statuses:
+        out.u8(level)
+        out.string(name)
+        out.string(message)
+        out.string(hardware_id)
+        out.u32(len(values))
+        for key, value in values:
+            out.string(key)
+            out.string(value)
+    return out.bytes()
+
+
+class RawCloud:
+    """A PointCloud2 read from its CDR bytes, with the attributes conversions.checked_fields uses."""
+
+    class _Field:
+        __slots__ = ('name', 'offset', 'datatype', 'count')
+
+    def __init__(self, data: bytes):
+        from knee_wear_core.errors import InputError
+        view = memoryview(data)
+        if len(view) < 8 or bytes(view[:2]) != HEADER[:2]:
+            raise InputError('not a little-endian CDR PointCloud2')
+        self._view, self._pos = view, 4
+        try:
+            self.stamp_ns = self._i32() * 1_000_000_000 + self._u32()
+            self.frame_id = self._string()
+            self.height, self.width = self._u32(), self._u32()
+            self.fields = []
+            for _ in range(self._u32()):
+                field = RawCloud._Field()
+                field.name, field.offset = self._string(), self._u32()
+                field.datatype, field.count = self._u8(), self._u32()
+                self.fields.append(field)
+            self.is_bigendian = bool(self._u8())
+            self.point_step, self.row_step = self._u32(), self._u32()
+            size = self._u32()
+            self.data = view[self._pos:self._pos + size]
+            if len(self.data) != size:
+                raise InputError(f'cloud data holds {len(self.data)} of {size} bytes')
+        except (IndexError, ValueError, UnicodeDecodeError):
+            raise InputError('PointCloud2 bytes end early or are not UTF-8') from None
+
+    def _align(self, size: int) -> None:
+        self._pos += -(self._pos - 4) % size
+
+    def _u32(self) -> int:
+        self._align(4)
+        value = int.from_bytes(self._view[self._pos:self._pos + 4], 'little')
+        if self._pos + 4 > len(self._view):
+            raise IndexError
+        self._pos += 4
+        return value
+
+    def _i32(self) -> int:
+        value = self._u32()
+        return value - (1 << 32) if value >= 1 << 31 else value
+
+    def _u8(self) -> int:
+        value = self._view[self._pos]
+        self._pos += 1
+        return value
+
+    def _string(self) -> str:
+        size = self._u32()
+        if size == 0 or self._pos + size > len(self._view):
+            raise IndexError
+        text = bytes(self._view[self._pos:self._pos + size - 1]).decode()
+        self._pos += size
+        return text
+
+
+class JointStateReader:
+    """sensor_msgs/JointState from CDR bytes: (stamp_ns, names, positions, efforts).
+
+    A simulator streams the same channel names at 1 kHz, so the names are decoded once and
+    reused while the bytes that hold them do not change; the arrays are read in place."""
+
+    def __init__(self):
+        self._names_bytes, self._names = None, ()
+
+    def __call__(self, data: bytes):
+        from knee_wear_core.errors import InputError
+        view = memoryview(data)
+        if len(view) < 16 or bytes(view[:2]) != HEADER[:2]:
+            raise InputError('not a little-endian CDR JointState')
+        sec, nanosec, frame_length = np.frombuffer(view, '<i4', 3, 4)
+        position = 16 + int(frame_length)           # past the frame_id
+        position += -(position - 4) % 4
+        names_start = position
+        count, position = self._u32(view, position), position + 4
+        for _ in range(count):
+            position += -(position - 4) % 4
+            position += 4 + self._u32(view, position)
+        if bytes(view[names_start:position]) != self._names_bytes:
+            self._names = _strings(view, names_start, count)
+            self._names_bytes = bytes(view[names_start:position])
+        positions, position = _doubles(view, position)
+        _, position = _doubles(view, position)      # velocity
+        efforts, position = _doubles(view, position)
+        if position > len(view):
+            raise InputError(f'JointState of {len(view)} bytes ends early')
+        return int(sec) * 1_000_000_000 + int(np.uint32(nanosec)), self._names, positions, efforts
+
+    @staticmethod
+    def _u32(view, position: int) -> int:
+        return int.from_bytes(view[position:position + 4], 'little')
+
+
+def _strings(view, position: int, count: int) -> tuple:
+    names = []
+    position += 4
+    for _ in range(count):
+        position += -(position - 4) % 4
+        size = int.from_bytes(view[position:position + 4], 'little')
+        names.append(bytes(view[position + 4:position + 3 + size]).decode())
+        position += 4 + size
+    return tuple(names)
+
+
+def _doubles(view, position: int):
+    """A float64[] sequence at position: (the values, the position after it)."""
+    position += -(position - 4) % 4
+    count = int.from_bytes(view[position:position + 4], 'little')
+    position += 4
+    if count:
+        position += -(position - 4) % 8
+    end = position + 8 * count
+    if end > len(view):
+        from knee_wear_core.errors import InputError
+        raise InputError(f'JointState of {len(view)} bytes ends early')
+    return np.frombuffer(view, '<f8', count, position), end

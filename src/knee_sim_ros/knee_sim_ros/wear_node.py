@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from shape_msgs.msg import Mesh
@@ -23,13 +22,12 @@ from visualization_msgs.msg import Marker
 
 from knee_wear_core import pipeline
 from knee_wear_core.errors import InputError
-from knee_wear_core.samples import stamp_ns
 from knee_wear_core.simulation import WearState
 from knee_wear_core.worn import worn_mesh
 
 from .contact_node import OUTPUT_QOS
-from .conversions import checked_fields, cloud, colour_ramp, header, scatter
-from .fast_cdr import marker_cdr, mesh_cdr
+from .conversions import checked_fields, colour_ramp, header
+from .fast_cdr import RawCloud, cloud_cdr, marker_cdr, mesh_cdr
 from .experiment import ExperimentListener
 from .params import declare, value
 from .pipeline_params import declare_pipeline, surface_topic
@@ -39,6 +37,7 @@ LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, durability=Durabi
                      reliability=ReliabilityPolicy.RELIABLE)
 STATE_FILE = 'wear_state.npz'
 ELEMENT_FIELDS = ('pressure', 'sliding_velocity_x', 'sliding_velocity_y', 'sliding_velocity_z', 'cycle')
+DAMAGE_FIELDS = ['x', 'y', 'z', 'wear_depth', 'creep', 'damage', 'step']   # docs/streams.md; SI
 
 
 class WearNode(Node):
@@ -61,7 +60,7 @@ class WearNode(Node):
         self.experiment = ExperimentListener(self)
         for surface in self.joint.surfaces:
             self.create_subscription(PointCloud2, surface_topic(surface.name, 'elements'),
-                                     lambda msg, name=surface.name: self._on_frame(name, msg), OUTPUT_QOS)
+                                     lambda data, name=surface.name: self._on_frame(name, data), OUTPUT_QOS, raw=True)
 
     def _make_publishers(self):
         self.pub = {s.name: {'mesh': self.create_publisher(Mesh, surface_topic(s.name, 'mesh', 'wear'), LATCHED),
@@ -92,24 +91,25 @@ class WearNode(Node):
 
     # ------------------------------------------------------------ frames in
 
-    def _on_frame(self, name: str, msg: PointCloud2) -> None:
+    def _on_frame(self, name: str, data: bytes) -> None:
+        """Keeps the frame's elements in contact as they came; the step fills the full arrays."""
         if self.finished.is_set():
             return
         try:
+            msg = RawCloud(data)
             fields = checked_fields(msg, ELEMENT_FIELDS, self._sizes[name], indexed=True)
         except InputError as error:
             self.get_logger().error(f'{name}: element cloud refused: {error}')
             return
         if len(fields['cycle']) and int(fields['cycle'][0]) != self.state.step:
             return  # a cycle already applied (republished for a restart) or not ours
-        count = self._sizes[name]
-        velocity = np.stack([scatter(fields, f'sliding_velocity_{a}', count) for a in 'xyz'], axis=1) / MM
-        t_ns = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        velocity = np.stack([fields[f'sliding_velocity_{a}'] for a in 'xyz'], axis=1) / MM
         frames = self._frames[name]
-        if frames and t_ns <= frames[-1][0]:
-            self.get_logger().warning(f'{name}: frame at {t_ns} ns is not after the last; starting the cycle again')
+        if frames and msg.stamp_ns <= frames[-1][0]:
+            self.get_logger().warning(f'{name}: frame at {msg.stamp_ns} ns is not after the last; '
+                                      'starting the cycle again')
             frames.clear()
-        frames.append((t_ns, scatter(fields, 'pressure', count) / 1e6, velocity))
+        frames.append((msg.stamp_ns, fields['index'].astype(np.int64), fields['pressure'] / 1e6, velocity))
         if all(len(f) >= self.config.frames_per_cycle for f in self._frames.values()):
             self._step()
 
@@ -119,10 +119,13 @@ class WearNode(Node):
         arrays, last_ns = {}, 0
         for name, frames in self._frames.items():
             cycle, self._frames[name] = frames[:count], frames[count:]
-            times_ns = np.array([t for t, _, _ in cycle], np.int64)
+            times_ns = np.array([frame[0] for frame in cycle], np.int64)
             last_ns = int(times_ns[-1])
-            arrays[name] = ((times_ns - times_ns[0]) / 1e9, np.array([p for _, p, _ in cycle]),
-                            np.array([v for _, _, v in cycle]))
+            pressure = np.zeros((count, self._sizes[name]))
+            velocity = np.zeros((count, self._sizes[name], 3))
+            for k, (_, rows, p, v) in enumerate(cycle):
+                pressure[k, rows], velocity[k, rows] = p, v
+            arrays[name] = ((times_ns - times_ns[0]) / 1e9, pressure, velocity)
         period = pipeline.make_framer(self.config, metadata).period_ns / 1e9
         damage = pipeline.cycle_damage(self.joint, arrays, period)
         self.state = pipeline.apply_step(self.state, damage, pipeline.cycles_per_step(self.config, metadata))
@@ -149,10 +152,9 @@ class WearNode(Node):
         for surface in self.joint.surfaces:
             s = self.state.surfaces[surface.name]
             e = surface.elements
-            self._latch(surface.name, 'damage', serialize_message(cloud(surface.name, t_ns, {
-                'x': e.centres_mm[:, 0] * MM, 'y': e.centres_mm[:, 1] * MM, 'z': e.centres_mm[:, 2] * MM,
-                'wear_depth': s.wear_depth_mm * MM, 'creep': s.creep_mm * MM, 'damage': s.damage_mm * MM,
-                'step': np.full(len(e), float(self.state.step))})))
+            columns = np.column_stack([e.centres_mm * MM, s.wear_depth_mm * MM, s.creep_mm * MM, s.damage_mm * MM,
+                                       np.full(len(e), float(self.state.step))])
+            self._latch(surface.name, 'damage', cloud_cdr(surface.name, t_ns, DAMAGE_FIELDS, columns))
         self._geometry.put((self.state, t_ns))
 
     def _publish_geometry(self) -> None:

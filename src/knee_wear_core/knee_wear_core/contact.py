@@ -15,7 +15,7 @@ from .geometry import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
 from .raycast import ENGINES, Probe, make_engine, probe, probe_rays
-from .transforms import axis_angle_matrix, dot_rows, homogeneous
+from .transforms import axis_angle_matrix, homogeneous
 
 FREE_DOFS = ('si', 'vv', 'ml')
 

@@ -122,9 +122,7 @@ def contact_pool(config: PipelineConfig):
     if config.contact_workers == 0:
         return None
     from .parallel import ContactPool
-    pool = ContactPool(config.contact_workers)
-    pool.warm(config)
-    return pool
+    return ContactPool(config.contact_workers, joint_recipe(config))
 
 
 def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
@@ -134,8 +132,13 @@ def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
     else:
         joint = pf_joint(per_compartment=config.grid_per_compartment, engine=engine)
     if engine == 'embree':
-        joint.recipe = config
+        joint.recipe = joint_recipe(config)
     return joint
+
+
+def joint_recipe(config: PipelineConfig) -> PipelineConfig:
+    """The settings build_joint reads, the rest at their defaults: equal recipes, equal joints."""
+    return PipelineConfig(geometry=config.geometry, grid_per_compartment=config.grid_per_compartment)
 
 
 def total_cycles(config: PipelineConfig, metadata: dict) -> float:

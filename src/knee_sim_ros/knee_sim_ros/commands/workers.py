@@ -25,7 +25,8 @@ class EarlyPool:
             self.close()
             self.pool = contact_pool(config)
         elif self.pool is not None:
-            self.pool.warm(config)
+            from knee_wear_core.pipeline import joint_recipe
+            self.pool.warm(joint_recipe(config))
         return self.pool
 
     def close(self) -> None:
