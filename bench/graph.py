@@ -2,12 +2,18 @@
 
 1 kHz actuator feedback analysed at 101 frames per cycle, about 5,000 elements
 (grid_per_compartment 56), progressive, 10 steps. Both commands run as users run them, as
-subprocesses, in the same session. Run:
-    .venv/bin/python bench/graph.py [--rate R]
+subprocesses, whole (start-up, pictures and exit included), alternately --repeats times; the
+figures are medians, with every run listed. Both solve the contact on the same two worker
+processes (contact_workers 2), so the ratio is what the ROS transport adds. The replay rate
+only sets how fast the bag may be read; the graph paces it (knee-sim run waits while two
+cycles are framed and not yet analysed), so the real-time factor is the graph's own speed.
+Run:
+    .venv/bin/python bench/graph.py [--rate R] [--repeats N]
 """
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -34,9 +40,22 @@ def timed(command: list[str]) -> tuple[float, dict]:
     return wall, json.loads((out / 'summary.json').read_text())
 
 
+def same_summary(a: dict, b: dict) -> bool:
+    """Every number of the two summaries equal to 1e-9 relative, wall_time_s aside."""
+    def numbers(node, path=()):
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if key != 'wall_time_s':
+                    yield from numbers(value, path + (key,))
+        elif isinstance(node, (int, float)) and not isinstance(node, bool):
+            yield path, float(node)
+    left, right = dict(numbers(a)), dict(numbers(b))
+    return left.keys() == right.keys() and all(abs(left[k] - right[k]) <= 1e-9 * abs(left[k]) for k in left)
+
+
 def embree_threads_ratio() -> float:
-    """Wall time of two threads casting over one thread doing the same work twice: ~1 means the
-    ray engine holds the GIL, so contact cannot overlap the executor's work on the other core."""
+    """Wall time of two threads casting over one thread doing the same work twice: 0.5 means the
+    ray engine releases the interpreter lock (it does, called directly), 1 that it holds it."""
     import threading
 
     import numpy as np
@@ -66,26 +85,33 @@ def embree_threads_ratio() -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument('--rate', type=float, default=4.0, help='replay rate of knee-sim run')
+    parser.add_argument('--rate', type=float, default=32.0, help='replay rate of knee-sim run (default 32)')
+    parser.add_argument('--repeats', type=int, default=3, help='runs of each command (default 3)')
     args = parser.parse_args()
+    sims, runs, equal = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        sim_wall, sim = timed([str(KNEE_SIM), 'simulate', str(BAG), *COMMON, '--out', f'{tmp}/sim'])
-        run_wall, run = timed([str(KNEE_SIM), 'run', str(BAG), *COMMON, '--rate', str(args.rate), '--out', f'{tmp}/run'])
+        for k in range(args.repeats):
+            sim_wall, sim = timed([str(KNEE_SIM), 'simulate', str(BAG), *COMMON, '--out', f'{tmp}/sim{k}'])
+            run_wall, run = timed([str(KNEE_SIM), 'run', str(BAG), *COMMON, '--rate', str(args.rate),
+                                   '--out', f'{tmp}/run{k}'])
+            sims.append(sim_wall)
+            runs.append(run_wall)
+            equal.append(same_summary(sim, run))
+            print(f'repeat {k + 1}: simulate {sim_wall:.2f} s, run {run_wall:.2f} s, summaries equal: {equal[-1]}')
     from knee_wear_core.bagio import open_bag
     period = float(open_bag(BAG).metadata['cycle_period_s'])
     bag_time = run['steps'] * period  # the analysed cycles the replay had to play
-    same = all(abs(run['surfaces'][s][k] - sim['surfaces'][s][k]) <= 1e-9 * abs(sim['surfaces'][s][k])
-               for s in sim['surfaces'] for k in sim['surfaces'][s] if k != 'compartments')
-    print(f'knee-sim simulate: {sim_wall:.2f} s; knee-sim run at rate {args.rate}: {run_wall:.2f} s '
+    sim_wall, run_wall = statistics.median(sims), statistics.median(runs)
+    print(f'median: knee-sim simulate {sim_wall:.2f} s; knee-sim run (rate {args.rate:g}) {run_wall:.2f} s '
           f'for {bag_time:.2f} s of analysed bag time ({run["steps"]} cycles of {period} s)')
-    print(f'real-time factor {bag_time / run_wall:.2f}, transport overhead {run_wall / sim_wall:.2f}, '
-          f'summaries equal to 1e-9: {same}')
+    print(f'real-time factor {bag_time / run_wall:.2f} (target >= 2), transport overhead {run_wall / sim_wall:.2f} '
+          f'(target < 1.5), summaries equal to 1e-9: {all(equal)}')
     threads = embree_threads_ratio()
-    print(f'two threads casting take {threads:.2f} of the serial time (1 = no overlap: the GIL is held)')
+    print(f'two threads casting take {threads:.2f} of the serial time (0.5: the ray engine releases the GIL)')
     emit({'real_time_factor': bag_time / run_wall, 'transport_overhead': run_wall / sim_wall,
-          'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'bag_time_s': bag_time, 'rate': args.rate,
-          'elements': 5095, 'steps': run['steps'], 'summaries_equal': same,
-          'embree_two_threads_over_serial': threads})
+          'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'run_walls_s': runs, 'simulate_walls_s': sims,
+          'bag_time_s': bag_time, 'rate': args.rate, 'elements': 5095, 'steps': run['steps'],
+          'contact_workers': 2, 'summaries_equal': all(equal), 'embree_two_threads_over_serial': threads})
 
 
 if __name__ == '__main__':

@@ -48,6 +48,7 @@ class ContactNode(Node):
         self.frames_out = 0
         self.received = {}                 # topic -> stream samples received
         self.cycles_out = 0
+        self.cycles_framed = 0             # cycles put to analysis (knee-sim run paces its replay by them)
         self.idle = threading.Event()
         self.idle.set()
         self._pending = []                 # samples that came before the experiment metadata
@@ -123,6 +124,7 @@ class ContactNode(Node):
         for cycle in cycles:
             if cycle.index < self.config.step_count:
                 self.idle.clear()
+                self.cycles_framed += 1
                 self._cycles.put(cycle)
 
     def _on_damage(self, name: str, data: bytes) -> None:
