@@ -42,6 +42,7 @@ STEPS = 10
 
 def joint_for(elements, engine: str) -> Joint:
     pair = ContactPair(dm_insert(), elements, dm_femur(), DM_MATERIAL, 'linear', engine=engine)
+    pair.engine  # noqa: B018  (the BVH is built on first use: build it here, outside the timing)
     return Joint(WearSurface(pair, DM_WEAR_FACTOR), free=('si', 'vv'), medial_fraction=DM_MEDIAL_FRACTION)
 
 
