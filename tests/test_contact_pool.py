@@ -78,3 +78,12 @@ def test_counting_cycles_by_stamps_agrees_with_framing_the_samples(bag, values):
                  for raw, msg in recorded.decoded_messages(pipeline.topics(config)))
     assert framed >= 1
     assert pipeline.cycles_in_bag(recorded, config) == framed
+
+
+@pytest.mark.parametrize('value', ['-1', '70', 'two'])
+def test_a_bad_worker_count_is_refused_by_name_before_any_work(value, tmp_path, capsys):
+    from knee_sim_ros.cli import main
+    code = main(['simulate', f'{BAGS}/dm_simulator_gait', '--set', f'contact_workers={value}', '--out', str(tmp_path)])
+    assert code == 2
+    assert 'contact_workers' in capsys.readouterr().err
+    assert not (tmp_path / 'summary.json').exists()

@@ -16,6 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 from .errors import require  # nothing heavy: a command makes its pool before it imports the engines
 
 DEFAULT_WORKERS = 2
+MAX_WORKERS = 64
 """Worker processes by default (PipelineConfig.contact_workers): this machine class has two cores."""
 
 NICENESS = 5

@@ -20,7 +20,7 @@ from .errors import InputError, require
 from .framing import AnalysisCycle, CycleFramer
 from .joint import Joint, SurfaceFrames
 from .kinematics import sliding_velocity
-from .parallel import DEFAULT_WORKERS
+from .parallel import DEFAULT_WORKERS, MAX_WORKERS
 from .simulation import CycleDamage, WearState, accumulate_cycle, apply_step, initial_state  # noqa: F401
 from .transforms import invert
 from .worn import DEFAULT_THRESHOLD_MM, surface_report
@@ -74,7 +74,7 @@ class PipelineConfig:
         require(self.frames_per_cycle >= 2, 'parameter frames_per_cycle: must be >= 2')
         require(self.grid_per_compartment >= 4, 'parameter grid_per_compartment: must be >= 4')
         require(self.cycle_period_s >= 0, 'parameter cycle_period_s: must be >= 0')
-        require(0 <= self.contact_workers <= 64, 'parameter contact_workers: must lie in 0..64')
+        require(0 <= self.contact_workers <= MAX_WORKERS, f'parameter contact_workers: must lie in 0..{MAX_WORKERS}')
 
     @classmethod
     def from_mapping(cls, values: dict) -> 'PipelineConfig':
@@ -113,7 +113,7 @@ PARAMETERS = {  # name: (description, low, high) for the nodes' declared paramet
                0.0, 1e12),
     'damage_threshold_mm': ('damage depth above which an element counts as damaged area (mm)', 0.0, 10.0),
     'contact_workers': ('worker processes solving each cycle\'s contact segments side by side; 0 = in the '
-                        'calling process. Results do not depend on it', 0, 64),
+                        'calling process. Results do not depend on it', 0, MAX_WORKERS),
 }
 
 

@@ -9,13 +9,14 @@ class EarlyPool:
     """with EarlyPool(args) as early: ... pool = early.match(config) ...: closed at the end."""
 
     def __init__(self, args):
-        from knee_wear_core.parallel import DEFAULT_WORKERS, ContactPool
+        from knee_wear_core.parallel import DEFAULT_WORKERS, MAX_WORKERS, ContactPool
         workers = DEFAULT_WORKERS  # --set contact_workers=N (the last one) overrides it
         for item in args.set:
             name, _, text = item.partition('=')
             if name == 'contact_workers' and text.isdigit():
                 workers = int(text)
-        self.pool = ContactPool(workers) if workers > 0 else None
+        # out of range: start none, and let the config refuse the value with its message
+        self.pool = ContactPool(workers) if 0 < workers <= MAX_WORKERS else None
 
     def match(self, config):
         """This pool if the config wants as many workers (a params file may want another)."""
