@@ -408,6 +408,36 @@ def test_a_cloud_of_the_wrong_size_is_refused_not_a_crash():
         assert spin_until(executor, lambda: wear.state.step == 1, 5)
 
 
+def test_a_cycle_that_comes_before_the_experiment_metadata_waits_for_it():
+    """A restarted wear node may hear the republished clouds before the latched metadata that
+    gives the cycle period: it holds the cycle, then steps when the metadata comes."""
+    import json
+
+    from std_msgs.msg import String
+
+    from knee_sim_ros.experiment import EXPERIMENT_TOPIC, LATCHED
+    config = {'grid_per_compartment': 12, 'frames_per_cycle': 3}
+    with ros_context() as (context, executor, nodes):
+        wear = add(executor, nodes, WearNode(context=context, parameter_overrides=parameters(**config)))
+        talker = add(executor, nodes, Node('late_experiment', context=context))
+        name = wear.joint.primary.name
+        publisher = talker.create_publisher(PointCloud2, surface_topic(name, 'elements'), RELIABLE)
+        assert spin_until(executor, lambda: publisher.get_subscription_count() == 1, 5)
+        keys = ('x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
+                'sliding_velocity_z', 'area', 'cycle', 'index')
+        count = len(wear.joint.primary.elements)
+        for i in range(3):
+            fields = {key: np.full(count, 0.001) for key in keys}
+            fields['index'], fields['cycle'] = np.arange(count, dtype=float), np.zeros(count)
+            publisher.publish(cloud(name, 1_000_000_000 * (i + 1), fields))
+        spin_until(executor, lambda: False, 0.5)  # an exception would raise out of spin_once here
+        assert wear.state.step == 0
+        experiment = talker.create_publisher(String, EXPERIMENT_TOPIC, LATCHED)
+        experiment.publish(String(data=json.dumps({'cycle_period_s': 1.0, 'cycles_represented': 1000})))
+        assert spin_until(executor, lambda: wear.state.step == 1, 5)
+        assert wear.state.cycles == pytest.approx(1000 / wear.config.step_count)
+
+
 def test_a_context_shut_down_mid_playback_and_mid_cycle_ends_the_node_threads_quietly(monkeypatch):
     """What SIGINT does under `ros2 run`: rclpy shuts the context down before the nodes' stop() runs,
     while replay_node's thread is publishing at 1 kHz and contact_node's worker is inside a cycle."""

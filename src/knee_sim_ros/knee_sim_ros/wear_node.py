@@ -57,7 +57,7 @@ class WearNode(Node):
         self._geometry_thread = threading.Thread(target=self._publish_geometry, name='worn geometry', daemon=True)
         self._geometry_thread.start()
         self._resume()
-        self.experiment = ExperimentListener(self)
+        self.experiment = ExperimentListener(self, lambda metadata: self._step_when_ready())
         for surface in self.joint.surfaces:
             self.create_subscription(PointCloud2, surface_topic(surface.name, 'elements'),
                                      lambda data, name=surface.name: self._on_frame(name, data), OUTPUT_QOS, raw=True)
@@ -110,8 +110,19 @@ class WearNode(Node):
                                       'starting the cycle again')
             frames.clear()
         frames.append((msg.stamp_ns, fields['index'].astype(np.int64), fields['pressure'] / 1e6, velocity))
-        if all(len(f) >= self.config.frames_per_cycle for f in self._frames.values()):
+        self._step_when_ready()
+
+    def _step_when_ready(self) -> None:
+        """Step once every surface has its cycle and the cycle period and count are known: the
+        clouds may come before the latched experiment metadata (e.g. a restarted node)."""
+        if not all(len(f) >= self.config.frames_per_cycle for f in self._frames.values()):
+            return
+        if self.experiment.metadata is None and not self.config.cycle_period_s:
+            return  # the metadata's arrival calls this again
+        try:
             self._step()
+        except InputError as error:
+            self.get_logger().error(f'step {self.state.step + 1} not taken: {error}')
 
     def _step(self) -> None:
         metadata = self.experiment.metadata or {}
