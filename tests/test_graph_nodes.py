@@ -383,19 +383,27 @@ def test_read_only_parameters_are_refused_at_runtime(tmp_path):
         assert contact.config.grid_per_compartment == 12 and wear.get_parameter('state_dir').value == str(tmp_path)
 
 
+ELEMENT_KEYS = ('x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
+                'sliding_velocity_z', 'area', 'cycle', 'index')
+
+
+def wear_node_and_cloud_publisher(context, executor, nodes, config):
+    """A wear node and a stand-in contact node publishing element clouds to it, matched."""
+    wear = add(executor, nodes, WearNode(context=context, parameter_overrides=parameters(**config)))
+    talker = add(executor, nodes, Node('stand_in_contact', context=context))
+    publisher = talker.create_publisher(PointCloud2, surface_topic(wear.joint.primary.name, 'elements'), RELIABLE)
+    assert spin_until(executor, lambda: publisher.get_subscription_count() == 1, 5)
+    return wear, talker, publisher
+
+
 def test_a_cloud_of_the_wrong_size_is_refused_not_a_crash():
     """A contact node of another grid (or geometry) publishing to this wear node: logged, dropped.
 
     Its clouds name elements by index; ten points all naming element 1 are refused as repeated."""
     config = {'grid_per_compartment': 12, 'frames_per_cycle': 3, 'cycle_period_s': 1.0}
     with ros_context() as (context, executor, nodes):
-        wear = add(executor, nodes, WearNode(context=context, parameter_overrides=parameters(**config)))
-        talker = add(executor, nodes, Node('other_contact', context=context))
-        name = wear.joint.primary.name
-        publisher = talker.create_publisher(PointCloud2, surface_topic(name, 'elements'), RELIABLE)
-        assert spin_until(executor, lambda: publisher.get_subscription_count() == 1, 5)
-        keys = ('x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
-                'sliding_velocity_z', 'area', 'cycle', 'index')
+        wear, talker, publisher = wear_node_and_cloud_publisher(context, executor, nodes, config)
+        name, keys = wear.joint.primary.name, ELEMENT_KEYS
         for i in range(4):
             publisher.publish(cloud(name, 1_000_000_000 * (i + 1), {key: np.ones(10) for key in keys}))
         spin_until(executor, lambda: False, 0.5)  # a crash would raise out of spin_once here
@@ -418,13 +426,8 @@ def test_a_cycle_that_comes_before_the_experiment_metadata_waits_for_it():
     from knee_sim_ros.experiment import EXPERIMENT_TOPIC, LATCHED
     config = {'grid_per_compartment': 12, 'frames_per_cycle': 3}
     with ros_context() as (context, executor, nodes):
-        wear = add(executor, nodes, WearNode(context=context, parameter_overrides=parameters(**config)))
-        talker = add(executor, nodes, Node('late_experiment', context=context))
-        name = wear.joint.primary.name
-        publisher = talker.create_publisher(PointCloud2, surface_topic(name, 'elements'), RELIABLE)
-        assert spin_until(executor, lambda: publisher.get_subscription_count() == 1, 5)
-        keys = ('x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
-                'sliding_velocity_z', 'area', 'cycle', 'index')
+        wear, talker, publisher = wear_node_and_cloud_publisher(context, executor, nodes, config)
+        name, keys = wear.joint.primary.name, ELEMENT_KEYS
         count = len(wear.joint.primary.elements)
         for i in range(3):
             fields = {key: np.full(count, 0.001) for key in keys}
