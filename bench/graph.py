@@ -6,7 +6,7 @@ subprocesses, whole (start-up, pictures and exit included), alternately --repeat
 figures are medians, with every run listed. Both solve the contact on the same two worker
 processes (contact_workers 2), so the ratio is what the ROS transport adds. The replay rate
 only sets how fast the bag may be read; the graph paces it (knee-sim run waits while two
-cycles are framed and not yet begun), so the real-time factor is the graph's own speed.
+cycles are framed and not yet analysed), so the real-time factor is the graph's own speed.
 Run:
     .venv/bin/python bench/graph.py [--rate R] [--repeats N]
 """

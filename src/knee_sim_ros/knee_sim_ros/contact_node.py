@@ -48,8 +48,7 @@ class ContactNode(Node):
         self.frames_out = 0
         self.received = {}                 # topic -> stream samples received
         self.cycles_out = 0
-        self.cycles_framed = 0             # cycles put to analysis, and taken up: knee-sim run paces its
-        self.cycles_started = 0            # replay by them
+        self.cycles_framed = 0             # cycles put to analysis (knee-sim run paces its replay by them)
         self.idle = threading.Event()
         self.idle.set()
         self._pending = []                 # samples that came before the experiment metadata
@@ -181,7 +180,6 @@ class ContactNode(Node):
         wrenches and poses of a cycle go out while the workers solve the next one."""
         cycle = pipeline.analysis_to_cycle(self.config, analysis)
         finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool)
-        self.cycles_started += 1
         self._publish_deferred()
         contact = finish()
         self._published[analysis.index] = (analysis, contact)

@@ -11,7 +11,7 @@ from . import simulate
 DISCOVERY_S = 5.0     # the longest wait for the graph's publishers to match their readers
 IDLE_END_S = 3.0      # after the bag ends, the graph counts as done once idle this long
 BACKLOG = 500         # samples in flight between replay and contact node before the replay waits
-AHEAD_CYCLES = 2      # cycles framed but not yet begun before the replay waits
+AHEAD_CYCLES = 2      # cycles framed but not yet analysed before the replay waits
 RECORD_WAIT_S = 2.0   # at the end, the longest wait for the last outputs to reach the recorder
 STALL_S = 60.0        # no sample, frame or step for this long: something is wrong, stop
 
@@ -168,11 +168,11 @@ class Graph:
 
     def _keeping_up(self) -> bool:
         """Replay waits while the contact node has more than BACKLOG samples not yet taken from DDS,
-        or AHEAD_CYCLES cycles framed and not yet begun. So the samples come in while the workers
-        solve a cycle, not while the node finishes one (publishing, the wear step), when they
-        would only compete for the interpreter with the work the next cycle waits for."""
+        or AHEAD_CYCLES cycles framed and not yet analysed: samples taken in far sooner than they
+        are needed only compete for the interpreter with the cycle being finished, on which the
+        next one waits. (Counting cycles begun instead of finished starves slow replays.)"""
         behind = sum(self.replay.published.get(t, 0) - self.contact.received.get(t, 0) for t in self.streams)
-        return behind < BACKLOG and self.contact.cycles_framed - self.contact.cycles_started < AHEAD_CYCLES
+        return behind < BACKLOG and self.contact.cycles_framed - self.contact.cycles_out < AHEAD_CYCLES
 
     def _all_received(self) -> bool:
         """Every stream sample the replay published has reached the contact node."""
