@@ -87,3 +87,17 @@ def test_a_bad_worker_count_is_refused_by_name_before_any_work(value, tmp_path, 
     assert code == 2
     assert 'contact_workers' in capsys.readouterr().err
     assert not (tmp_path / 'summary.json').exists()
+
+
+def test_joints_built_twice_share_geometry_but_not_damage():
+    """build_joint builds once per process and hands out copies: damage set on one stays there."""
+    config = pipeline.PipelineConfig.from_mapping({'geometry': 'patellofemoral', 'grid_per_compartment': 8})
+    a, b = pipeline.build_joint(config), pipeline.build_joint(config)
+    assert a is not b and a.primary.pair is not b.primary.pair
+    assert a.primary.pair.casting.mesh is b.primary.pair.casting.mesh
+    wear = {s.name: (np.full(len(s.elements), 0.05), np.zeros(len(s.elements))) for s in a.surfaces}
+    a.set_damage(wear)
+    assert all(float(s.elements.damage_mm.max()) == 0.05 for s in a.surfaces)
+    assert all(float(s.elements.damage_mm.max()) == 0.0 for s in b.surfaces)
+    assert float(b.primary.pair.target_layer.damage_mm.max()) == 0.0
+    assert pipeline.build_joint(config).primary.elements.damage_mm.max() == 0.0

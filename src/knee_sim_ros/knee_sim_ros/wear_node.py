@@ -11,6 +11,7 @@ wear_depth, creep, damage in m, and the step). On start it resumes from a saved 
 import os
 import queue
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,7 @@ LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, durability=Durabi
                      reliability=ReliabilityPolicy.RELIABLE)
 STATE_FILE = 'wear_state.npz'
 ELEMENT_FIELDS = ('pressure', 'sliding_velocity_x', 'sliding_velocity_y', 'sliding_velocity_z', 'cycle')
+RESUME_WAIT_S = 2.0   # a resumed node announces its step again after this long without a cloud
 DAMAGE_FIELDS = ['x', 'y', 'z', 'wear_depth', 'creep', 'damage', 'step']   # docs/streams.md; SI
 
 
@@ -56,11 +58,20 @@ class WearNode(Node):
         self._geometry = queue.Queue()
         self._geometry_thread = threading.Thread(target=self._publish_geometry, name='worn geometry', daemon=True)
         self._geometry_thread.start()
-        self._resume()
+        resumed = self._resume()
         self.experiment = ExperimentListener(self, lambda metadata: self._step_when_ready())
-        for surface in self.joint.surfaces:
-            self.create_subscription(PointCloud2, surface_topic(surface.name, 'elements'),
-                                     lambda data, name=surface.name: self._on_frame(name, data), OUTPUT_QOS, raw=True)
+        self._clouds_in = [self.create_subscription(
+            PointCloud2, surface_topic(surface.name, 'elements'),
+            lambda data, name=surface.name: self._on_frame(name, data), OUTPUT_QOS, raw=True)
+            for surface in self.joint.surfaces]
+        if resumed and self.state.step >= self.config.step_count:
+            self._publish_step(0)
+            self.flush()
+            self.finished.set()
+        elif resumed:
+            self._resumed_at, self._announced = self.state.step, False
+            self._announce_by = time.monotonic() + RESUME_WAIT_S
+            self._announcer = self.create_timer(0.02, self._announce_resumed_step)
 
     def _make_publishers(self):
         self.pub = {s.name: {'mesh': self.create_publisher(Mesh, surface_topic(s.name, 'mesh', 'wear'), LATCHED),
@@ -77,17 +88,34 @@ class WearNode(Node):
     def _resume(self) -> None:
         path = self.state_path
         if path is None or not value(self, 'resume') or not path.is_file():
-            return
+            return False
         state = WearState.load(path)
         if set(state.surfaces) != {s.name for s in self.joint.surfaces}:
             raise InputError(f'wear state {path}: surfaces {sorted(state.surfaces)} do not match the geometry '
                              f'{self.config.geometry!r}')
         self.state = state
         self.get_logger().info(f'resumed from {path} at step {state.step} ({state.cycles:g} cycles)')
+        return True
+
+    def _announce_resumed_step(self) -> None:
+        """Publish the resumed damage once the element clouds can reach us: the contact node
+        answers it by republishing the cycle this step needs. A volatile cloud sent before both
+        ends have matched is lost, so until a cloud comes the damage is announced again every
+        RESUME_WAIT_S (the first time after at most that long, contact node or not)."""
+        now = time.monotonic()
+        if self.state.step >= self.config.step_count or any(self._frames.values()) or self._resumed_step_done():
+            self._announcer.cancel()
+            return
+        if self._announced and now < self._announce_by:
+            return
+        if not self._announced and any(sub.get_publisher_count() == 0 for sub in self._clouds_in) and \
+                now < self._announce_by:
+            return
+        self._announced, self._announce_by = True, now + RESUME_WAIT_S
         self._publish_step(0)
-        if self.state.step >= self.config.step_count:
-            self.flush()
-            self.finished.set()
+
+    def _resumed_step_done(self) -> bool:
+        return self.state.step > self._resumed_at
 
     # ------------------------------------------------------------ frames in
 

@@ -8,7 +8,8 @@ delta = delta_1 + delta_2, the opposite layer's values taken from its element ne
 of its triangles (seed 000 section 2.2), interpolated by inverse distance from its nearest
 elements at each triangle centre.
 """
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -96,6 +97,16 @@ class Joint:
         if secondary is not None:
             self._maps = {s.name: faces_from_elements(s.pair.casting, s.elements) for s in self.surfaces}
             self.set_damage({s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in self.surfaces})
+
+    def copy(self) -> 'Joint':
+        """Another joint on the same geometry and elements, with damage of its own: set_damage
+        replaces the elements and layers of its own pairs and never changes arrays in place, so
+        the two share everything that does not change."""
+        new = copy.copy(self)
+        new.surfaces = [replace(s, pair=copy.copy(s.pair)) for s in self.surfaces]
+        new.primary = new.surfaces[0]
+        new.secondary = new.surfaces[1] if self.secondary is not None else None
+        return new
 
     def set_damage(self, damage: dict) -> None:
         """Load each surface's (wear_depth_mm, creep_mm) into its elements and the opposite layer."""

@@ -125,15 +125,24 @@ def contact_pool(config: PipelineConfig):
     return ContactPool(config.contact_workers, joint_recipe(config))
 
 
+_BUILT = {}   # (recipe, engine) -> a joint as built, never handed out: copies of it are
+
+
 def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
+    """The config's joint, with no damage. Built once per process (elements are projected and
+    measured by ray casting); every call gets its own copy (Joint.copy), so knee-sim run's
+    contact and wear nodes do not pay for it twice."""
     from .studies import dm_joint, pf_joint
-    if config.geometry == 'dm':
-        joint = dm_joint(config.grid_per_compartment, engine=engine)
-    else:
-        joint = pf_joint(per_compartment=config.grid_per_compartment, engine=engine)
-    if engine == 'embree':
-        joint.recipe = joint_recipe(config)
-    return joint
+    key = (joint_recipe(config), engine)
+    if key not in _BUILT:
+        if config.geometry == 'dm':
+            joint = dm_joint(config.grid_per_compartment, engine=engine)
+        else:
+            joint = pf_joint(per_compartment=config.grid_per_compartment, engine=engine)
+        if engine == 'embree':
+            joint.recipe = key[0]
+        _BUILT[key] = joint
+    return _BUILT[key].copy()
 
 
 def joint_recipe(config: PipelineConfig) -> PipelineConfig:

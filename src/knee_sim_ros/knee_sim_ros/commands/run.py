@@ -30,7 +30,7 @@ def run(args) -> int:
     with EarlyPool(args) as early:
         from knee_wear_core import pipeline
         from knee_wear_core.errors import require
-        from knee_wear_core.report import preload_in_background, write_outputs
+        from knee_wear_core.report import write_outputs
 
         from ..progress import Progress
         from .setup import prepare
@@ -41,7 +41,6 @@ def run(args) -> int:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
             require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
             graph.add_replay(args.rate, loops=-(-job.config.step_count // per_pass))
-            preload_in_background()
             graph.spin(progress)
         finally:
             progress.close()
@@ -119,11 +118,17 @@ class Graph:
         with a warning rather than waited on for ever.
         """
         import time
+
+        from knee_wear_core.report import preload_in_background
         self._start_playback()
         idle_since, seen, changed = None, None, time.monotonic()
+        preloading = False
         while not self.wear.finished.is_set():
             self.executor.spin_once(timeout_sec=0.02)
             progress.update(self.wear.state.step)
+            if not preloading and self.wear.state.step >= 1:  # not while the first cycle takes everything in
+                preload_in_background()
+                preloading = True
             now = time.monotonic()
             state = (sum(self.contact.received.values()), self.contact.frames_out, self.wear.state.step)
             if state != seen:
