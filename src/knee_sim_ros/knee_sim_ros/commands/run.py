@@ -121,14 +121,11 @@ class Graph:
 
         from knee_wear_core.report import preload_in_background
         self._start_playback()
+        preload_in_background()  # now, while the first cycle waits on the workers
         idle_since, seen, changed = None, None, time.monotonic()
-        preloading = False
         while not self.wear.finished.is_set():
             self.executor.spin_once(timeout_sec=0.02)
             progress.update(self.wear.state.step)
-            if not preloading and self.wear.state.step >= 1:  # not while the first cycle takes everything in
-                preload_in_background()
-                preloading = True
             now = time.monotonic()
             state = (sum(self.contact.received.values()), self.contact.frames_out, self.wear.state.step)
             if state != seen:
