@@ -1,7 +1,8 @@
 """A cycle's contact segments solved side by side in worker processes.
 
-One Python process runs on one core at a time, and the ray engine holds the interpreter lock,
-so threads do not help; processes do. A worker builds the joint again from the recipe it was
+One Python process runs its Python on one core at a time, and most of a contact frame is
+numpy calls on a few thousand elements that hold the interpreter lock, so threads would queue
+behind the node's own work (the 1 kHz streams, the executor); processes do not. A worker builds the joint again from the recipe it was
 built from (Joint.recipe, a PipelineConfig), once, then takes (cycle, segment, damage) and
 returns the segment's FrameResults. The segments are the same however many workers there are
 (knee_wear_core.joint.SEGMENTS), so the results are too, bit for bit. Workers are spawned, not

@@ -35,10 +35,13 @@ class RayEngine:
         face = self.first_face(origins, directions)
         hit = face >= 0
         t = np.full(len(origins), np.inf)
-        m = self._normals[face[hit]]
-        t[hit] = np.einsum('ij,ij->i', self._v0[face[hit]] - origins[hit], m) / \
-            np.einsum('ij,ij->i', directions[hit], m)
+        t[hit] = self.hit_distance(face[hit], origins[hit], dot_rows(directions[hit], self._normals[face[hit]]))
         return face, t
+
+    def hit_distance(self, faces: np.ndarray, origins: np.ndarray, cos: np.ndarray) -> np.ndarray:
+        """Distance along each ray to the plane of its hit triangle, in float64 (cos: the ray
+        direction dotted with that triangle's normal)."""
+        return dot_rows(self._v0[faces] - origins, self._normals[faces]) / cos
 
 
 class EmbreeEngine(RayEngine):
@@ -152,7 +155,7 @@ def probe_rays(ray_origins_h: np.ndarray, normals: np.ndarray, engine: RayEngine
     front = cos < 0
     hit, m, cos, hit_directions = hit[front], m[front], cos[front], hit_directions[front]
     hit_origins = origins[hit]
-    t = dot_rows(engine._v0[face[hit]] - hit_origins, m) / cos
+    t = engine.hit_distance(face[hit], hit_origins, cos)
     n = len(normals)
     d, faces = np.full(n, -np.inf), np.full(n, -1, dtype=np.int64)
     d[hit], faces[hit] = reach_mm - t, face[hit]
