@@ -3,10 +3,17 @@
 knee-sim run and simulate both solve a cycle's segments on a ContactPool; the segments do not
 depend on the number of workers, so neither may the numbers.
 """
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from knee_wear_core import pipeline
+from knee_wear_core import parallel, pipeline, slab
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.joint import segments
 from knee_wear_core.parallel import ContactPool
@@ -44,11 +51,43 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
     there = pipeline.contact_cycle(joint, cycle, pool)
     assert set(here) == set(there) == {s.name for s in joint.surfaces}
     for name in here:
+        for mine, theirs in zip(here[name].results, there[name].results):
+            for field in slab.PER_ELEMENT:  # these came back through the shared file
+                assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
+                assert getattr(mine, field).dtype == getattr(theirs, field).dtype
         assert np.array_equal(here[name].frames.pressure_mpa, there[name].frames.pressure_mpa)
         assert np.array_equal(here[name].sliding_velocity_mm_s, there[name].sliding_velocity_mm_s, equal_nan=True)
         assert [r.summary.total_force_n for r in here[name].results] == \
             [r.summary.total_force_n for r in there[name].results]
     assert here[joint.primary.name].frames.pressure_mpa.max() > 0
+    assert not leftover_files()
+
+
+def leftover_files():
+    return list(Path(slab._TMPFS if Path(slab._TMPFS).is_dir() else tempfile.gettempdir()).glob(f'knee-sim-cycle-{os.getpid()}-*'))
+
+
+def test_without_room_for_the_shared_file_the_results_travel_pickled_and_agree(pool, monkeypatch):
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
+    joint = pipeline.build_joint(config)
+    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    shared = pipeline.contact_cycle(joint, cycle, pool)
+    monkeypatch.setattr(slab, 'create', lambda frames, elements: None)  # what a full tmpfs gives
+    pickled = pipeline.contact_cycle(joint, cycle, pool)
+    for mine, theirs in zip(shared[joint.primary.name].results, pickled[joint.primary.name].results):
+        for field in slab.PER_ELEMENT:
+            assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
+
+
+def test_a_cycle_begun_and_never_finished_leaves_no_file():
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 8})
+    joint = pipeline.build_joint(config)
+    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    pool = ContactPool(1, joint.recipe)
+    pool.submit_cycle(joint, cycle)  # never finished: the command was stopped
+    assert leftover_files()
+    pool.close()
+    assert not leftover_files()
 
 
 def test_segments_cover_the_cycle_once_in_order():
@@ -101,3 +140,52 @@ def test_joints_built_twice_share_geometry_but_not_damage():
     assert all(float(s.elements.damage_mm.max()) == 0.0 for s in b.surfaces)
     assert float(b.primary.pair.target_layer.damage_mm.max()) == 0.0
     assert pipeline.build_joint(config).primary.elements.damage_mm.max() == 0.0
+
+
+FORKED = '''
+import numpy as np
+from knee_wear_core import parallel, pipeline
+from knee_wear_core.bagio import open_bag
+assert parallel.start_method() == 'fork', parallel.start_method()
+config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
+pool = parallel.ContactPool(2, pipeline.joint_recipe(config))
+joint = pipeline.build_joint(config)
+bag = open_bag('bags/dm_simulator_gait')
+framer = pipeline.make_framer(config, bag.metadata)
+cycle = next(pipeline.analysis_to_cycle(config, c) for raw, msg in bag.decoded_messages(pipeline.topics(config))
+             for c in pipeline.feed(framer, raw.channel.topic, msg))
+here, there = pipeline.contact_cycle(joint, cycle), pipeline.contact_cycle(joint, cycle, pool)
+pool.close()
+name = joint.primary.name
+assert np.array_equal(here[name].frames.pressure_mpa, there[name].frames.pressure_mpa)
+assert np.array_equal(here[name].sliding_velocity_mm_s, there[name].sliding_velocity_mm_s)
+print('forked workers agree', here[name].frames.pressure_mpa.max())
+'''
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='workers are forked on Linux only')
+def test_a_single_threaded_process_forks_its_workers_and_they_agree():
+    done = subprocess.run([sys.executable, '-c', FORKED], capture_output=True, text=True,
+                          env=dict(os.environ, OPENBLAS_NUM_THREADS='1'))
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert 'forked workers agree' in done.stdout
+
+
+def test_a_process_with_threads_spawns_its_workers():
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    try:
+        assert parallel.start_method() == 'spawn'
+    finally:
+        stop.set()
+        thread.join()
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='glibc only')
+def test_the_allocator_keeps_large_blocks_on_glibc():
+    script = 'from knee_sim_ros.allocator import keep_large_blocks; print(keep_large_blocks())'
+    env = {k: v for k, v in os.environ.items() if not k.startswith('MALLOC_')}
+    assert subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, env=env).stdout.strip() == 'True'
+    env['MALLOC_ARENA_MAX'] = '2'  # the user's own glibc settings win
+    assert subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, env=env).stdout.strip() == 'False'

@@ -39,6 +39,8 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    from .allocator import keep_large_blocks
+    keep_large_blocks()  # before the engines allocate; forked workers inherit it
     module = importlib.import_module(SUBCOMMANDS[args.command][0])
     from knee_wear_core.errors import InputError
     try:

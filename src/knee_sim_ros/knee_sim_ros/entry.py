@@ -26,6 +26,8 @@ def run_node(node_class, args=None, until_finished: bool = False) -> int:
 
     from knee_wear_core.errors import InputError
 
+    from .allocator import keep_large_blocks
+    keep_large_blocks()
     rclpy.init(args=args if args is not None else sys.argv)
     executor = SingleThreadedExecutor()
     node = None

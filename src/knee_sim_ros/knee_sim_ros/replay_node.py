@@ -31,6 +31,10 @@ from .ros_types import message_class
 EXPERIMENT_TOPIC = '/knee_sim/experiment'
 SPIN_NS = 300_000  # the last 0.3 ms before a message is waited for outside the lock, for sub-ms timing
 SLEEP_OVERSHOOT_NS = 80_000  # time.sleep wakes up to about this late on Linux
+COARSE_NS = 1_000_000
+"""Without precise timing, messages due within this much go out together: at rate 32 a 1 kHz
+stream is a message every 31 us, and a sleep per message was a context switch per message."""
+HOLD_POLL_S = 0.005  # how often a held replay asks its consumer again (a cycle takes ~0.25 s)
 
 
 class ReplayNode(Node):
@@ -69,7 +73,7 @@ class ReplayNode(Node):
         declare(self, 'clock_frequency', 0.0, 'publish /clock at this frequency in Hz (0 = off)', 0.0, 1e4, True)
         declare(self, 'qos_profile_overrides_path', '', 'rosbag2-style QoS override YAML', read_only=True)
         declare(self, 'precise_timing', True, 'yield-wait the last 80 us before each message (sub-ms timing, '
-                'more CPU); false: sleep only', read_only=True)
+                'more CPU); false: sleep only, messages due within 1 ms go out together', read_only=True)
         declare(self, 'history_depth', 1000, 'publisher history depth: messages kept for a slow reliable reader',
                 1, 10_000_000, True)
         declare(self, 'start_time_ns', 0, 'wall time (ns since epoch) of the first message; 0 = now + delay',
@@ -155,7 +159,7 @@ class ReplayNode(Node):
     def _hold(self, message) -> int:
         """Wait until the in-process consumer catches up, then go on from this message at its spacing."""
         while not self.backpressure() and not self._stop:
-            time.sleep(0.001)
+            time.sleep(HOLD_POLL_S)
         with self._lock:
             now = time.time_ns()
             self.clock.jump(message.log_time_ns, now)
@@ -286,7 +290,7 @@ def _wait_until(target_ns: int, precise: bool = True) -> None:
     """Sleep to just before the target, then yield until it: sub-ms timing that never holds the GIL."""
     remaining = target_ns - time.time_ns()
     if not precise:
-        if remaining > 0:
+        if remaining > COARSE_NS:
             time.sleep(remaining / 1e9)
         return
     if remaining > SLEEP_OVERSHOOT_NS:

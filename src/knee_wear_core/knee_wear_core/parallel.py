@@ -4,10 +4,15 @@ One Python process runs its Python on one core at a time, and most of a contact 
 numpy calls on a few thousand elements that hold the interpreter lock, so threads would queue
 behind the node's own work (the 1 kHz streams, the executor); processes do not. A worker builds the joint again from the recipe it was
 built from (Joint.recipe, a PipelineConfig), once, then takes (cycle, segment, damage) and
-returns the segment's FrameResults. The segments are the same however many workers there are
-(knee_wear_core.joint.SEGMENTS), so the results are too, bit for bit. Workers are spawned, not
-forked (the parent may be running DDS threads), and import the engines as soon as they start,
-so a pool made early is warm by the first cycle.
+returns the segment's FrameResults, their per-element arrays written into a file the parent maps
+(knee_wear_core.slab) rather than pickled through the pipe. The segments are the same however many workers there are
+(knee_wear_core.joint.SEGMENTS), so the results are too, bit for bit.
+
+Workers are forked when the parent has no thread but its main one (on Linux): a command makes
+its pool once it has imported the engines and before it starts rclpy, so the workers begin with
+those imports done (half a second of CPU each on a two-core machine) instead of repeating them.
+A process with other threads (DDS, a test run) spawns its workers instead, since a fork copies
+no thread and perhaps a held lock; spawned workers import the engines as soon as they start.
 """
 import multiprocessing
 import os
@@ -35,9 +40,10 @@ class ContactPool:
         workers import and wait for warm(), so a pool can start before its config is known."""
         require(workers >= 1, f'a contact pool needs at least one worker, got {workers}')
         self.workers = workers
-        context = multiprocessing.get_context('spawn')
+        context = multiprocessing.get_context(start_method())
         self._recipes = context.SimpleQueue()   # one per worker, taken as it starts up
         self._warmed = False
+        self._slabs = set()   # the files of cycles being solved
         self._executor = ProcessPoolExecutor(workers, mp_context=context, initializer=_start,
                                              initargs=(self._recipes,))
         if recipe is not None:
@@ -58,19 +64,48 @@ class ContactPool:
 
     def submit_cycle(self, joint, cycle):
         """Start run_cycle; returns the call that waits for it (the caller may work meanwhile)."""
+        from . import slab
         from .joint import segments
         require(joint.recipe is not None, 'a contact pool solves only joints made by pipeline.build_joint')
         if not self._warmed:
             self.warm(joint.recipe)
         damage = {s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in joint.surfaces}
-        futures = [self._executor.submit(_run_segment, joint.recipe, cycle, part, damage)
-                   for part in segments(len(cycle))]
-        return lambda: joint.assemble(cycle, [future.result() for future in futures])
+        parts = segments(len(cycle))
+        shared = slab.create(len(cycle), {s.name: len(s.elements) for s in joint.surfaces})
+        spec = shared[0] if shared is not None else None
+        if spec is not None:
+            self._slabs.add(spec)
+        futures = [self._executor.submit(_run_segment, joint.recipe, cycle, part, damage, spec) for part in parts]
+
+        def finish():
+            try:
+                done = [future.result() for future in futures]
+            finally:
+                if spec is not None:
+                    slab.release(spec)
+                    self._slabs.discard(spec)
+            if spec is not None:
+                for part, results in zip(parts, done):
+                    slab.read_rows(spec, shared[1], part, results)
+            return joint.assemble(cycle, done)
+        return finish
 
     def close(self) -> None:
+        from . import slab
+        for spec in list(self._slabs):  # cycles begun and never finished
+            slab.release(spec)
         for _ in range(self.workers):
             self._recipes.put(None)  # releases workers still waiting for a recipe
         self._executor.shutdown(wait=True, cancel_futures=True)
+
+
+def start_method() -> str:
+    """'fork' in a single-threaded process on Linux, else 'spawn' (see the module docstring)."""
+    try:
+        alone = len(os.listdir('/proc/self/task')) == 1
+    except FileNotFoundError:   # not Linux
+        return 'spawn'
+    return 'fork' if alone and 'fork' in multiprocessing.get_all_start_methods() else 'spawn'
 
 
 def _start(recipes) -> None:
@@ -90,7 +125,11 @@ def _joint_for(recipe):
     return _joints[recipe]
 
 
-def _run_segment(recipe, cycle, part: range, damage: dict):
+def _run_segment(recipe, cycle, part: range, damage: dict, spec=None):
     joint = _joint_for(recipe)
     joint.set_damage(damage)
-    return joint.run_frames(cycle, part)
+    results = joint.run_frames(cycle, part)
+    if spec is not None:
+        from . import slab
+        slab.write_rows(spec, part, results)  # the per-element arrays go back through the file
+    return results

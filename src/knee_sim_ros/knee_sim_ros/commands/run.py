@@ -14,6 +14,7 @@ BACKLOG = 500         # samples in flight between replay and contact node before
 AHEAD_CYCLES = 2      # cycles framed but not yet analysed before the replay waits
 RECORD_WAIT_S = 2.0   # at the end, the longest wait for the last outputs to reach the recorder
 STALL_S = 60.0        # no sample, frame or step for this long: something is wrong, stop
+CHECK_S = 0.02        # how often the graph's progress and end are looked at
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -26,12 +27,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     import time
     start = time.perf_counter()
-    from .workers import EarlyPool
-    with EarlyPool(args) as early:
-        from knee_wear_core import pipeline
-        from knee_wear_core.errors import require
-        from knee_wear_core.report import write_outputs
+    from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.errors import require
+    from knee_wear_core.report import write_outputs
 
+    from .workers import EarlyPool
+    with EarlyPool(args) as early:  # after the engines' imports, before rclpy's: forked, they share them
+        from ..entry import freeze_heap
         from ..progress import Progress
         from .setup import prepare
         job = prepare(args)
@@ -41,6 +43,7 @@ def run(args) -> int:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
             require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
             graph.add_replay(args.rate, loops=-(-job.config.step_count // per_pass))
+            freeze_heap()
             graph.spin(progress)
         finally:
             progress.close()
@@ -51,6 +54,36 @@ def run(args) -> int:
         print(path)
     print(job.out / 'outputs.mcap')
     return 0
+
+
+class _Watch:
+    """Whether the graph is done: the wear node has its steps, or the bag is played, all of it
+    received and the graph idle for IDLE_END_S; or nothing moved for STALL_S (warned, stopped)."""
+
+    def __init__(self, graph, progress):
+        import time
+        self.graph, self.progress = graph, progress
+        self.idle_since, self.seen, self.changed = None, None, time.monotonic()
+
+    def finished(self) -> bool:
+        import time
+        graph = self.graph
+        contact, wear = graph.contact, graph.wear
+        self.progress.update(wear.state.step)
+        if wear.finished.is_set():
+            return True
+        now = time.monotonic()
+        state = (sum(contact.received.values()), contact.frames_out, wear.state.step)
+        if state != self.seen:
+            self.seen, self.changed = state, now
+        elif now - self.changed > STALL_S:
+            contact.get_logger().warning(f'no progress for {STALL_S:g} s (received, frames, step = {state}); stopping')
+            return True
+        if not (graph.replay.finished.is_set() and contact.idle.is_set() and graph._all_received()):
+            self.idle_since = None
+        elif self.idle_since is None:
+            self.idle_since = now
+        return self.idle_since is not None and now - self.idle_since > IDLE_END_S
 
 
 class Graph:
@@ -120,27 +153,18 @@ class Graph:
         import time
 
         from knee_wear_core.report import preload_in_background
+        from rclpy.task import Future
         self._start_playback()
         preload_in_background()  # now, while the first cycle waits on the workers
-        idle_since, seen, changed = None, None, time.monotonic()
-        while not self.wear.finished.is_set():
-            self.executor.spin_once(timeout_sec=0.02)
-            progress.update(self.wear.state.step)
-            now = time.monotonic()
-            state = (sum(self.contact.received.values()), self.contact.frames_out, self.wear.state.step)
-            if state != seen:
-                seen, changed = state, now
-            elif now - changed > STALL_S:
-                self.contact.get_logger().warning(f'no progress for {STALL_S:g} s (received, frames, step = {state}); '
-                                                  'stopping')
-                break
-            done_playing = self.replay.finished.is_set() and self.contact.idle.is_set() and self._all_received()
-            if not done_playing:
-                idle_since = None
-            elif idle_since is None:
-                idle_since = now
-            elif now - idle_since > IDLE_END_S:
-                break
+        done, watch = Future(), _Watch(self, progress)
+
+        def check():
+            if not done.done() and watch.finished():
+                done.set_result(True)
+        timer = self.wear.create_timer(CHECK_S, check)
+        while not done.done():  # the executor's own loop, no Python per event; with no timeout,
+            self.executor.spin_until_future_complete(done, timeout_sec=1.0)  # it never returns (Jazzy)
+        self.wear.destroy_timer(timer)
         self.wear.flush()
         end = time.monotonic() + RECORD_WAIT_S
         while time.monotonic() < end and not self._recorded_everything():

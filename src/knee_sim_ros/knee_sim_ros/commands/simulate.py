@@ -20,11 +20,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     import time
     start = time.perf_counter()
-    from .workers import EarlyPool
-    with EarlyPool(args) as early:
-        from knee_wear_core import pipeline
-        from knee_wear_core.report import preload_in_background, write_outputs
+    from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.report import preload_in_background, write_outputs
 
+    from .workers import EarlyPool
+    with EarlyPool(args) as early:  # after the engines' imports: forked, the workers share them
+        from ..entry import freeze_heap
         from ..progress import Progress
         from .setup import prepare
         job = prepare(args)
@@ -32,6 +33,7 @@ def run(args) -> int:
         progress = Progress('simulate', job.config.step_count)
         if pool:
             preload_in_background()
+        freeze_heap()
         try:
             outcome = pipeline.simulate_bag(job.bag, job.config, job.joint, progress.update, pool)
         finally:

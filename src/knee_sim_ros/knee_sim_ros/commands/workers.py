@@ -1,7 +1,8 @@
-"""The contact worker processes of `knee-sim run` and `simulate`, started first thing.
+"""The contact worker processes of `knee-sim run` and `simulate`, started early.
 
-They import the engines (about half a second each) while the command itself imports and sets
-up, so they are warm by the first cycle. Nothing heavy is imported here.
+The commands make them right after importing the engines and before anything starts a thread:
+forked then (knee_wear_core.parallel.start_method), the workers begin with the engines imported
+and build their joint while the command sets up, so they are warm by the first cycle.
 """
 
 

@@ -1,0 +1,110 @@
+"""A cycle's per-element contact arrays in one memory-mapped file that the workers write into.
+
+A worker's results for a quarter cycle are 6 MB of per-element arrays (pressure,
+interpenetration, target face and point of every element at every frame); pickled through the
+pool's pipe they were copied four times and unpickled in the parent, which in knee-sim run is
+also the process taking in the 1 kHz streams. Here the parent makes one file per cycle (on
+tmpfs where there is one), each worker maps it and writes its frames' rows in place, and the
+parent's FrameResults become views of its own mapping: the numbers are the same bytes, nothing
+is pickled but the small per-frame values. The file is unlinked once the cycle is back; the
+mapping lives as long as any result array does.
+"""
+import mmap
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+
+PER_ELEMENT = {'pressure_mpa': ('<f8', ()), 'interpenetration_mm': ('<f8', ()),
+               'target_face': ('<i8', ()), 'target_points_mm': ('<f8', (3,))}
+"""The FrameResult fields with one row per element, their dtype and trailing shape."""
+
+_TMPFS = '/dev/shm'
+
+
+@dataclass(frozen=True)
+class Block:
+    surface: str
+    field: str
+    offset: int
+    shape: tuple
+    dtype: str
+
+
+@dataclass(frozen=True)
+class SlabSpec:
+    """Where a cycle's arrays are: the file and, per surface and field, its (frames, elements, ...) block."""
+
+    path: str
+    size: int
+    blocks: tuple
+
+    def views(self, buffer) -> dict:
+        return {(b.surface, b.field): np.ndarray(b.shape, np.dtype(b.dtype), buffer, b.offset) for b in self.blocks}
+
+
+def layout(path: str, frames: int, elements: dict[str, int]) -> SlabSpec:
+    blocks, offset = [], 0
+    for surface, count in elements.items():
+        for field, (dtype, tail) in PER_ELEMENT.items():
+            shape = (frames, count, *tail)
+            blocks.append(Block(surface, field, offset, shape, dtype))
+            offset += -(-int(np.prod(shape)) * np.dtype(dtype).itemsize // 64) * 64
+    return SlabSpec(path, max(offset, 1), tuple(blocks))
+
+
+def create(frames: int, elements: dict[str, int]) -> tuple[SlabSpec, mmap.mmap] | None:
+    """A zeroed file for one cycle, mapped here; None when there is no room for it (the caller
+    then lets the results travel pickled). The space is reserved now, so a full tmpfs is a
+    refusal here rather than a SIGBUS in a worker mid-write."""
+    directory = _TMPFS if os.path.isdir(_TMPFS) else None
+    fd, path = tempfile.mkstemp(prefix=f'knee-sim-cycle-{os.getpid()}-', dir=directory)
+    spec = layout(path, frames, elements)
+    try:
+        if hasattr(os, 'posix_fallocate'):
+            os.posix_fallocate(fd, 0, spec.size)
+        else:
+            os.ftruncate(fd, spec.size)
+        return spec, mmap.mmap(fd, spec.size)
+    except OSError:
+        os.unlink(path)
+        return None
+    finally:
+        os.close(fd)
+
+
+def write_rows(spec: SlabSpec, rows: range, results: dict[str, list]) -> None:
+    """Worker side: put each result's per-element arrays at its frame's row, and drop them from
+    the result (it travels back without them). An array of another dtype or shape stays put."""
+    fd = os.open(spec.path, os.O_RDWR)
+    try:
+        mapping = mmap.mmap(fd, spec.size)
+    finally:
+        os.close(fd)
+    views = spec.views(mapping)
+    for (surface, field), view in views.items():
+        for row, result in zip(rows, results[surface]):
+            value = getattr(result, field)
+            if isinstance(value, np.ndarray) and value.dtype == view.dtype and value.shape == view.shape[1:]:
+                view[row] = value
+                setattr(result, field, None)
+    del views, view
+    mapping.close()
+
+
+def read_rows(spec: SlabSpec, mapping: mmap.mmap, rows: range, results: dict[str, list]) -> None:
+    """Parent side: give back each result the rows the worker wrote (views of the mapping)."""
+    views = spec.views(mapping)
+    for (surface, field), view in views.items():
+        for row, result in zip(rows, results[surface]):
+            if getattr(result, field) is None:
+                setattr(result, field, view[row])
+
+
+def release(spec: SlabSpec) -> None:
+    """The name goes; the memory stays while any array still maps it."""
+    try:
+        os.unlink(spec.path)
+    except FileNotFoundError:
+        pass
