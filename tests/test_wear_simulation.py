@@ -121,3 +121,31 @@ def test_damage_summary_by_hand():
     assert summary.damage_volume_mm3 == pytest.approx((wear + creep) @ elements.areas_mm2)
     assert summary.max_damage_location_mm[0] > 0
     assert set(surface_report(elements, wear, creep)) == {'total'}
+
+
+def test_the_sums_over_loaded_entries_equal_the_dense_formulas():
+    """accumulate_surface sums only where p > 0; the dense Archard and creep sums of wear.py over
+    every frame and element must give the same numbers (zeros add nothing)."""
+    from knee_wear_core.creep import SECONDS_PER_MINUTE
+    from knee_wear_core.kinematics import frame_durations_s
+    from knee_wear_core.wear import archard_depth_mm, sliding_distance_m
+    joint = pin_on_plate()
+    surface = joint.surfaces[0]
+    n, frames = len(surface.elements), 40
+    rng = np.random.default_rng(7)
+    pressure = np.where(rng.random((frames, n)) < 0.1, rng.random((frames, n)) * 20, 0.0)  # a few per cent loaded
+    velocity = rng.normal(size=(frames, n, 3)) * 30
+    times = np.linspace(0, 1, frames, endpoint=False)
+    cycle = SurfaceFrames(surface.name, times, None, pressure, None, None, 1.0)
+    damage = accumulate_cycle(joint.surfaces, {surface.name: cycle}, velocities={surface.name: velocity}).surfaces[surface.name]
+    durations = frame_durations_s(times, 1.0)
+    speed = np.linalg.norm(velocity, axis=-1)
+    minutes = durations[:, None] / SECONDS_PER_MINUTE * (pressure > 0)
+    np.testing.assert_allclose(damage.wear_mm, archard_depth_mm(pressure, speed, durations, surface.wear_factor),
+                               rtol=1e-14, atol=0)
+    np.testing.assert_allclose(damage.pressure_time_mpa_min, (pressure * minutes).sum(axis=0), rtol=1e-14, atol=0)
+    np.testing.assert_allclose(damage.loaded_time_min, minutes.sum(axis=0), rtol=1e-14, atol=0)
+    np.testing.assert_allclose(damage.sliding_distance_m,
+                               (sliding_distance_m(speed, durations) * (pressure > 0)).sum(axis=0), rtol=1e-14, atol=0)
+    assert np.array_equal(damage.peak_pressure_mpa, pressure.max(axis=0))
+    assert np.count_nonzero(damage.wear_mm) > n // 2   # the sums are not trivially zero

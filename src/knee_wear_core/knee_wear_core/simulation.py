@@ -23,7 +23,7 @@ from .cycle import Cycle
 from .errors import InputError, require
 from .joint import Joint, SurfaceFrames, WearSurface
 from .kinematics import frame_durations_s, sliding_velocity
-from .wear import archard_depth_mm, check_pressures, check_wear_factor, sliding_distance_m
+from .wear import MM_PER_M, check_pressures, check_wear_factor
 
 
 @dataclass
@@ -44,26 +44,36 @@ class CycleDamage:
 
 
 def accumulate_surface(surface: WearSurface, frames: SurfaceFrames, velocity_mm_s=None) -> SurfaceCycleDamage:
-    """Archard and creep loading of one surface over one cycle of frames."""
+    """Archard and creep loading of one surface over one cycle of frames.
+
+    The sums run over the loaded (frame, element) entries alone, in frame order per element: a
+    few per cent of the cycle's entries are in contact at all, and over zeros the dense sums gave
+    the same numbers at thirty times the cost."""
     pressure = check_pressures(frames.pressure_mpa, surface.name)
-    require(pressure.shape[1] == len(surface.elements),
-            f'surface {surface.name}: {pressure.shape[1]} pressures per frame for {len(surface.elements)} elements')
+    count = len(surface.elements)
+    require(pressure.shape[1] == count,
+            f'surface {surface.name}: {pressure.shape[1]} pressures per frame for {count} elements')
     check_wear_factor(surface.wear_factor, surface.name)
     durations = frame_durations_s(frames.times_s, frames.period_s)
     loaded = pressure > 0
     if velocity_mm_s is None:
         velocity_mm_s = sliding_velocity(frames.times_s, frames.poses, frames.target_points_mm,
                                          surface.elements.normals, frames.period_s, where=loaded)
-    speed = np.linalg.norm(velocity_mm_s, axis=-1)
+    frame, element = np.nonzero(loaded)
+    p, dt = pressure[frame, element], durations[frame]
+    speed = np.linalg.norm(np.asarray(velocity_mm_s)[frame, element], axis=-1)
     k = surface.wear_factor
     if surface.wear_law is not None:
         shear = crossing(pressure, velocity_mm_s, durations, surface.elements.normals,
                          surface.pair.casting.medial_direction).cross_shear
-        k = surface.wear_law.wear_factor(surface.wear_factor, shear, pressure)
-    minutes = durations[:, None] / SECONDS_PER_MINUTE * loaded
-    return SurfaceCycleDamage(archard_depth_mm(pressure, speed, durations, k),
-                              (pressure * minutes).sum(axis=0), minutes.sum(axis=0),
-                              (sliding_distance_m(speed, durations) * loaded).sum(axis=0), pressure.max(axis=0))
+        k = surface.wear_law.wear_factor(surface.wear_factor, shear, pressure)[frame, element]
+    minutes = dt / SECONDS_PER_MINUTE
+    distance_m = speed * dt / MM_PER_M   # sliding_distance_m, and below archard_depth_mm, per entry
+
+    def per_element(values):
+        return np.bincount(element, weights=values, minlength=count)
+    return SurfaceCycleDamage(per_element(k * p * distance_m), per_element(p * minutes), per_element(minutes),
+                              per_element(distance_m), pressure.max(axis=0))
 
 
 def accumulate_cycle(surfaces: list[WearSurface], frames: dict[str, SurfaceFrames], name: str = 'cycle',
