@@ -115,3 +115,35 @@ def test_joint_state_reader_follows_changed_names_and_refuses_short_bytes():
     assert names == ('ap_translation',) and list(positions) == [0.002]
     with pytest.raises(InputError):
         read(serialize_message(first)[:30])
+
+
+def test_raw_clouds_of_alternating_layouts_read_right_and_cloud_cdr_twice_gives_the_same_bytes():
+    """The field lists are cached by their bytes: element and damage clouds of frames of other
+    name lengths, read in turn, must each give rclpy's fields, and a second build the same bytes."""
+    from sensor_msgs.msg import PointCloud2
+
+    from knee_sim_ros.conversions import cloud, cloud_fields
+    from knee_sim_ros.fast_cdr import RawCloud, cloud_cdr
+    rng = np.random.default_rng(5)
+    layouts = [('tibial_insert', ('x', 'y', 'pressure', 'index')), ('patella', ('wear_depth', 'creep')),
+               ('ab', ('x', 'y', 'pressure', 'index')), ('tibial_insert', ('creep', 'wear_depth', 'step'))]
+    for _ in range(2):
+        for frame, names in layouts:
+            values = {name: rng.random(9) for name in names}
+            built = cloud_cdr(frame, 7_000_000_001, list(names), np.column_stack(list(values.values())))
+            assert deserialize_message(built, PointCloud2) == cloud(frame, 7_000_000_001, values)
+            assert built == cloud_cdr(frame, 7_000_000_001, list(names), np.column_stack(list(values.values())))
+            read = RawCloud(built)
+            assert [f.name for f in read.fields] == list(names) and read.frame_id == frame
+            for name, got in cloud_fields(read).items():
+                np.testing.assert_array_equal(got, values[name])
+
+
+def test_an_index_out_of_order_or_repeated_is_refused_and_one_out_of_order_is_taken():
+    from knee_sim_ros.conversions import checked_fields, cloud
+    from knee_wear_core.errors import InputError
+    shuffled = {'pressure': np.ones(3), 'index': np.array([4.0, 1.0, 2.0])}
+    assert list(checked_fields(cloud('s', 1, shuffled), ('pressure',), 8, indexed=True)['index']) == [4.0, 1.0, 2.0]
+    repeated = {'pressure': np.ones(3), 'index': np.array([4.0, 1.0, 4.0])}
+    with pytest.raises(InputError, match='repeated'):
+        checked_fields(cloud('s', 1, repeated), ('pressure',), 8, indexed=True)

@@ -78,7 +78,9 @@ def checked_fields(msg: PointCloud2, required, count: int, indexed: bool = False
         raise InputError(f'fields {missing} missing')
     if indexed:
         index = fields['index']
-        if len(index) and (index.min() < 0 or index.max() >= count or len(np.unique(index)) != len(index)):
+        ascending = len(index) < 2 or bool(np.all(index[1:] > index[:-1]))  # as contact_node sends them
+        if len(index) and (index.min() < 0 or index.max() >= count or
+                           (not ascending and len(np.unique(index)) != len(index))):
             raise InputError(f'element indices outside 0..{count - 1} or repeated: geometry and '
                              'grid_per_compartment must be the same for contact_node and wear_node')
     elif n != count:

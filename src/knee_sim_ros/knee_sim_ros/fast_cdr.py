@@ -115,19 +115,34 @@ def cloud_cdr(frame_id: str, t_ns: int, names: list[str], data: np.ndarray) -> b
     out.header(frame_id, t_ns)
     out.u32(1)
     out.u32(count)
-    out.u32(len(names))
-    for i, name in enumerate(names):
-        out.string(name)
-        out.u32(8 * i)
-        out.u8(FLOAT64)
-        out.u32(1)
-    out.u8(0)                 # is_bigendian
+    out.body += _cloud_fields(len(out.body), tuple(names))
     out.u32(step)
     out.u32(step * count)
     out.u32(step * count)     # data: uint8[]
     out.body += data.tobytes()
     out.u8(1)                 # is_dense
     return out.bytes()
+
+
+_FIELDS = {}   # (offset, names) -> the bytes of the fields and is_bigendian
+
+
+def _cloud_fields(offset: int, names: tuple) -> bytes:
+    """A cloud's field list, from offset in the body: the same bytes for every cloud of a topic,
+    so written once (alignment makes them depend on where they start)."""
+    key = (offset, names)
+    if key not in _FIELDS:
+        out = _Writer()
+        out.body += bytes(offset)
+        out.u32(len(names))
+        for i, name in enumerate(names):
+            out.string(name)
+            out.u32(8 * i)
+            out.u8(FLOAT64)
+            out.u32(1)
+        out.u8(0)                 # is_bigendian
+        _FIELDS[key] = bytes(out.body[offset:])
+    return _FIELDS[key]
 
 
 def diagnostic_array_cdr(frame_id: str, t_ns: int, statuses) -> bytes:
@@ -163,13 +178,7 @@ class RawCloud:
             self.stamp_ns = self._i32() * 1_000_000_000 + self._u32()
             self.frame_id = self._string()
             self.height, self.width = self._u32(), self._u32()
-            self.fields = []
-            for _ in range(self._u32()):
-                field = RawCloud._Field()
-                field.name, field.offset = self._string(), self._u32()
-                field.datatype, field.count = self._u8(), self._u32()
-                self.fields.append(field)
-            self.is_bigendian = bool(self._u8())
+            self._read_fields()
             self.point_step, self.row_step = self._u32(), self._u32()
             size = self._u32()
             self.data = view[self._pos:self._pos + size]
@@ -177,6 +186,26 @@ class RawCloud:
                 raise InputError(f'cloud data holds {len(self.data)} of {size} bytes')
         except (IndexError, ValueError, UnicodeDecodeError):
             raise InputError('PointCloud2 bytes end early or are not UTF-8') from None
+
+    _last_fields = (None, b'', None, False)   # (start, bytes, fields, is_bigendian) of the last cloud read
+
+    def _read_fields(self) -> None:
+        """The field list and is_bigendian: parsed once per layout (a topic's clouds all share
+        one) and recognised after that by comparing its bytes."""
+        start, known, fields, big = RawCloud._last_fields
+        end = self._pos + len(known)
+        if start == self._pos and known and self._view[self._pos:end] == known:
+            self.fields, self.is_bigendian, self._pos = fields, big, end
+            return
+        start = self._pos
+        self.fields = []
+        for _ in range(self._u32()):
+            field = RawCloud._Field()
+            field.name, field.offset = self._string(), self._u32()
+            field.datatype, field.count = self._u8(), self._u32()
+            self.fields.append(field)
+        self.is_bigendian = bool(self._u8())
+        RawCloud._last_fields = (start, bytes(self._view[start:self._pos]), self.fields, self.is_bigendian)
 
     def _align(self, size: int) -> None:
         self._pos += -(self._pos - 4) % size
@@ -225,11 +254,14 @@ class JointStateReader:
         position = 16 + int(frame_length)           # past the frame_id
         position += -(position - 4) % 4
         names_start = position
-        count, position = self._u32(view, position), position + 4
-        for _ in range(count):
-            position += -(position - 4) % 4
-            position += 4 + self._u32(view, position)
-        if bytes(view[names_start:position]) != self._names_bytes:
+        known = self._names_bytes
+        if known is not None and view[names_start:names_start + len(known)] == known:
+            position = names_start + len(known)   # the same names as the last sample: skip them
+        else:
+            count, position = self._u32(view, position), position + 4
+            for _ in range(count):
+                position += -(position - 4) % 4
+                position += 4 + self._u32(view, position)
             self._names = _strings(view, names_start, count)
             self._names_bytes = bytes(view[names_start:position])
         positions, position = _doubles(view, position)

@@ -22,9 +22,8 @@ def pose_mm(translation_m, quaternion_xyzw) -> np.ndarray:
 
 def actuator_channels(names, positions, efforts) -> dict[str, float]:
     """One value per channel: `position` for displacements, else `effort` (docs/streams.md)."""
-    out = {}
-    for i, name in enumerate(names):
-        position = positions[i] if i < len(positions) else np.nan
-        effort = efforts[i] if i < len(efforts) else np.nan
-        out[str(name)] = float(position) if np.isfinite(position) else float(effort)
-    return out
+    count = len(names)
+    position, effort = np.full(count, np.nan), np.full(count, np.nan)
+    given_p, given_e = min(len(positions), count), min(len(efforts), count)
+    position[:given_p], effort[:given_e] = np.asarray(positions, float)[:given_p], np.asarray(efforts, float)[:given_e]
+    return dict(zip(map(str, names), np.where(np.isfinite(position), position, effort).tolist()))
