@@ -189,3 +189,18 @@ def test_the_allocator_keeps_large_blocks_on_glibc():
     assert subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, env=env).stdout.strip() == 'True'
     env['MALLOC_ARENA_MAX'] = '2'  # the user's own glibc settings win
     assert subprocess.run([sys.executable, '-c', script], capture_output=True, text=True, env=env).stdout.strip() == 'False'
+
+
+def test_pictures_drawn_by_the_workers_are_the_pictures_drawn_here(pool, tmp_path):
+    from knee_wear_core.report import write_outputs
+    from knee_wear_core.simulation import initial_state
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
+    joint = pipeline.build_joint(config)
+    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    curves = pipeline.cycle_summary(pipeline.contact_cycle(joint, cycle))
+    state = initial_state(joint)
+    here = write_outputs(tmp_path / 'here', joint, state, {'mode': 'test'}, curves)
+    there = write_outputs(tmp_path / 'there', joint, state, {'mode': 'test'}, curves, pool)
+    assert [p.name for p in here] == [p.name for p in there] and sum(p.suffix == '.png' for p in here) == 3
+    for mine, theirs in zip(here, there):
+        assert mine.read_bytes() == theirs.read_bytes(), mine.name

@@ -90,6 +90,15 @@ class ContactPool:
             return joint.assemble(cycle, done)
         return finish
 
+    def submit_call(self, function, *args):
+        """Other work for the workers (a module-level function and picklable arguments), e.g. the
+        pictures at the end of a run, when the contact is done; returns its Future."""
+        if not self._warmed:  # workers still waiting for a recipe: let them start without one
+            self._warmed = True
+            for _ in range(self.workers):
+                self._recipes.put(None)
+        return self._executor.submit(function, *args)
+
     def close(self) -> None:
         from . import slab
         for spec in list(self._slabs):  # cycles begun and never finished
@@ -115,6 +124,10 @@ def _start(recipes) -> None:
     recipe = recipes.get()
     if recipe is not None:
         _joint_for(recipe)
+        import threading
+
+        from .report import import_plotting   # for the pictures at the end (submit_call), meanwhile
+        threading.Thread(target=import_plotting, name='import plotting', daemon=True).start()
 
 
 def _joint_for(recipe):

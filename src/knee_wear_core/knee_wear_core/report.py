@@ -16,14 +16,8 @@ from .simulation import WearState
 from .worn import export_worn, worn_mesh
 
 
-def preload_in_background() -> None:
-    """Import the plotting stack on a daemon thread now: a run spends most of its time waiting
-    on its contact workers, when the import costs nothing, and it is half of write_outputs."""
-    import threading
-    threading.Thread(target=_import_plotting, name='preload plotting', daemon=True).start()
-
-
-def _import_plotting() -> None:
+def import_plotting() -> None:
+    """The plotting stack, imported by a command before it forks its workers, which draw the pictures."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot  # noqa: F401
@@ -36,27 +30,43 @@ def write_json(path: Path, data: dict) -> None:
     os.replace(partial, path)
 
 
-def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_curves: dict | None) -> list[Path]:
-    """summary.json, worn_<surface>.stl, damage/peak-pressure maps and cycle curves as PNG."""
+def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_curves: dict | None,
+                  pool=None) -> list[Path]:
+    """summary.json, worn_<surface>.stl, damage/peak-pressure maps and cycle curves as PNG.
+
+    pool: a ContactPool whose workers draw the pictures side by side while this process writes
+    the rest (they are idle by then; a command forks them with the plotting stack imported)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    calls = pictures(out, joint, state, cycle_curves)
+    drawings = [pool.submit_call(function, *args) for function, args in calls] if pool is not None else []
     written = [out / 'summary.json']
     write_json(written[0], summary)
     for surface in joint.surfaces:
-        s = state.surfaces[surface.name]
-        mesh = worn_mesh(surface.pair.casting, surface.elements, s.damage_mm)
+        mesh = worn_mesh(surface.pair.casting, surface.elements, state.surfaces[surface.name].damage_mm)
         written.append(export_worn(mesh, out / f'worn_{surface.name}.stl'))
-        written.append(surface_map(out / f'damage_{surface.name}.png', surface.elements, s.damage_mm,
-                                   f'{surface.name}: total damage after {state.cycles:,.0f} cycles', 'damage (mm)',
-                                   surface.pair.casting.medial_direction))
+    if pool is not None:
+        return written + [drawing.result() for drawing in drawings]
+    return written + [function(*args) for function, args in calls]
+
+
+def pictures(out: Path, joint: Joint, state: WearState, cycle_curves: dict | None) -> list[tuple]:
+    """(function, arguments) of every PNG, plain data so that a worker process can draw it."""
+    calls = []
+    for surface in joint.surfaces:
+        medial = surface.pair.casting.medial_direction
+        calls.append((surface_map, (out / f'damage_{surface.name}.png', surface.elements,
+                                    state.surfaces[surface.name].damage_mm,
+                                    f'{surface.name}: total damage after {state.cycles:,.0f} cycles', 'damage (mm)',
+                                    medial)))
         curves = (cycle_curves or {}).get(surface.name)
         if curves is not None:
-            written.append(surface_map(out / f'peak_pressure_{surface.name}.png', surface.elements,
-                                       np.asarray(curves['peak_pressure_map_mpa']),
-                                       f'{surface.name}: peak pressure over the last cycle', 'pressure (MPa)',
-                                       surface.pair.casting.medial_direction))
-            written.append(cycle_plot(out / f'cycle_{surface.name}.png', surface.name, curves))
-    return written
+            calls.append((surface_map, (out / f'peak_pressure_{surface.name}.png', surface.elements,
+                                        np.asarray(curves['peak_pressure_map_mpa']),
+                                        f'{surface.name}: peak pressure over the last cycle', 'pressure (MPa)',
+                                        medial)))
+            calls.append((cycle_plot, (out / f'cycle_{surface.name}.png', surface.name, curves)))
+    return calls
 
 
 def surface_map(path: Path, elements, values: np.ndarray, title: str, label: str, medial_direction=None) -> Path:

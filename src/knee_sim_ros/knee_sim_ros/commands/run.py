@@ -32,13 +32,14 @@ def run(args) -> int:
     from knee_wear_core.report import write_outputs
 
     from .workers import EarlyPool
-    with EarlyPool(args) as early:  # after the engines' imports, before rclpy's: forked, they share them
+    with EarlyPool(args) as early:  # after those imports, before rclpy's: forked, the workers share them
         from ..entry import freeze_heap
         from ..progress import Progress
         from .setup import prepare
         job = prepare(args)
         progress = Progress('run', job.config.step_count)
-        graph = Graph(job, early.match(job.config))
+        pool = early.match(job.config)
+        graph = Graph(job, pool)
         try:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
             require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
@@ -48,9 +49,10 @@ def run(args) -> int:
         finally:
             progress.close()
             graph.close()
-    summary = pipeline.summary(job.config, graph.wear.joint, graph.wear.state, graph.contact.frames_out)
-    summary['wall_time_s'] = time.perf_counter() - start
-    for path in write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves):
+        summary = pipeline.summary(job.config, graph.wear.joint, graph.wear.state, graph.contact.frames_out)
+        summary['wall_time_s'] = time.perf_counter() - start
+        written = write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves, pool)
+    for path in written:
         print(path)
     print(job.out / 'outputs.mcap')
     return 0
@@ -152,10 +154,8 @@ class Graph:
         """
         import time
 
-        from knee_wear_core.report import preload_in_background
         from rclpy.task import Future
         self._start_playback()
-        preload_in_background()  # now, while the first cycle waits on the workers
         done, watch = Future(), _Watch(self, progress)
 
         def check():

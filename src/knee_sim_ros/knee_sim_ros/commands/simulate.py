@@ -21,26 +21,25 @@ def run(args) -> int:
     import time
     start = time.perf_counter()
     from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
-    from knee_wear_core.report import preload_in_background, write_outputs
+    from knee_wear_core.report import write_outputs
 
     from .workers import EarlyPool
-    with EarlyPool(args) as early:  # after the engines' imports: forked, the workers share them
+    with EarlyPool(args) as early:  # after those imports: forked, the workers share them
         from ..entry import freeze_heap
         from ..progress import Progress
         from .setup import prepare
         job = prepare(args)
         pool = early.match(job.config)
         progress = Progress('simulate', job.config.step_count)
-        if pool:
-            preload_in_background()
         freeze_heap()
         try:
             outcome = pipeline.simulate_bag(job.bag, job.config, job.joint, progress.update, pool)
         finally:
             progress.close()
-    summary = pipeline.summary(job.config, job.joint, outcome.state, outcome.frames)
-    summary['wall_time_s'] = time.perf_counter() - start
-    curves = outcome.cycle_summaries[-1] if outcome.cycle_summaries else None
-    for path in write_outputs(job.out, job.joint, outcome.state, summary, curves):
+        summary = pipeline.summary(job.config, job.joint, outcome.state, outcome.frames)
+        summary['wall_time_s'] = time.perf_counter() - start
+        curves = outcome.cycle_summaries[-1] if outcome.cycle_summaries else None
+        written = write_outputs(job.out, job.joint, outcome.state, summary, curves, pool)
+    for path in written:
         print(path)
     return 0
