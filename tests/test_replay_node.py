@@ -95,7 +95,7 @@ def test_rate_scales_the_schedule(bag):
         bag_s = np.array([t for t, _ in recorded(bag, '/fast')]) / 1e9
         wall_s = np.array([t for t, _ in recorder.got['/fast']]) / 1e9
         on_time = lateness_ms(recorder.got['/fast'], recorded(bag, '/fast'), start, rate=4.0) < 2.0
-        assert on_time.mean() > 0.5
+        assert on_time.sum() >= 100 and np.ptp(bag_s[on_time]) > 0.2  # enough of them, far enough apart
         slope = np.polyfit(bag_s[on_time], wall_s[on_time], 1)[0]
         assert slope == pytest.approx(0.25, rel=0.05)
         assert np.median(replay.stats) < 1e6  # published within a millisecond of its scaled schedule
