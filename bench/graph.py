@@ -7,6 +7,8 @@ figures are medians, with every run listed. Both solve the contact on the same t
 processes (contact_workers 2), so the ratio is what the ROS transport adds. The replay rate
 only sets how fast the bag may be read; the graph paces it (knee-sim run waits while two
 cycles are framed and not yet analysed), so the real-time factor is the graph's own speed.
+The JSON also holds a machine reference measured before and after the runs: one contact cycle
+solved in one process (reference_cycle_s_*), so runs on a VM whose speed drifts can be compared.
 Run:
     .venv/bin/python bench/graph.py [--rate R] [--repeats N]
 """
@@ -21,7 +23,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import emit  # noqa: E402
+from common import best_time_s, emit  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 KNEE_SIM = Path(sys.executable).with_name('knee-sim')
@@ -83,12 +85,28 @@ def embree_threads_ratio() -> float:
     return (time.perf_counter() - start) / serial
 
 
+def reference_cycle_s() -> float:
+    """This machine's speed now: one load-mode contact cycle of the same bag and grid, solved in
+    this process with no workers (best of 3). The targets are absolute, but this VM's speed
+    drifts by a third over a day; a run's factor is read against the reference beside it."""
+    from knee_wear_core import pipeline
+    from knee_wear_core.bagio import open_bag
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 56})
+    bag = open_bag(BAG)
+    framer = pipeline.make_framer(config, bag.metadata)
+    cycle = next(pipeline.analysis_to_cycle(config, c) for raw, msg in bag.decoded_messages(pipeline.topics(config))
+                 for c in pipeline.feed(framer, raw.channel.topic, msg))
+    joint = pipeline.build_joint(config)
+    return best_time_s(lambda: joint.run_cycle_with_results(cycle), 3)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument('--rate', type=float, default=32.0, help='replay rate of knee-sim run (default 32)')
     parser.add_argument('--repeats', type=int, default=3, help='runs of each command (default 3)')
     args = parser.parse_args()
     sims, runs, equal = [], [], []
+    reference_before = reference_cycle_s()
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
             sim_wall, sim = timed([str(KNEE_SIM), 'simulate', str(BAG), *COMMON, '--out', f'{tmp}/sim{k}'])
@@ -106,12 +124,16 @@ def main() -> None:
           f'for {bag_time:.2f} s of analysed bag time ({run["steps"]} cycles of {period} s)')
     print(f'real-time factor {bag_time / run_wall:.2f} (target >= 2), transport overhead {run_wall / sim_wall:.2f} '
           f'(target < 1.5), summaries equal to 1e-9: {all(equal)}')
+    reference_after = reference_cycle_s()
+    print(f'machine reference: one contact cycle in one process takes {reference_before:.3f} s before the runs, '
+          f'{reference_after:.3f} s after')
     threads = embree_threads_ratio()
     print(f'two threads casting take {threads:.2f} of the serial time (0.5: the ray engine releases the GIL)')
     emit({'real_time_factor': bag_time / run_wall, 'transport_overhead': run_wall / sim_wall,
           'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'run_walls_s': runs, 'simulate_walls_s': sims,
           'bag_time_s': bag_time, 'rate': args.rate, 'elements': 5095, 'steps': run['steps'],
-          'contact_workers': 2, 'summaries_equal': all(equal), 'embree_two_threads_over_serial': threads})
+          'contact_workers': 2, 'summaries_equal': all(equal), 'embree_two_threads_over_serial': threads,
+          'reference_cycle_s_before': reference_before, 'reference_cycle_s_after': reference_after})
 
 
 if __name__ == '__main__':
