@@ -303,7 +303,7 @@ def test_restarted_wear_node_resumes_without_losing_or_repeating_a_step(tmp_path
             **config, state_dir=str(tmp_path))))
         assert (second.state.step, second.state.cycles) == (1, saved.cycles)
         assert spin_until(both, second.finished.is_set, 30)
-        spin_until(both, lambda: len(clouds) >= 4 * frames, 5)
+        spin_until(both, lambda: len(clouds) >= 4 * frames, 30)  # the probe takes one message per spin
         final = second.state
         times = [t for t, _ in clouds]
     # cycle 1 went out twice: once to nobody, once again for the restarted wear node; then cycle 2
