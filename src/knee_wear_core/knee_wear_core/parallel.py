@@ -19,11 +19,11 @@ import os
 import signal
 from concurrent.futures import ProcessPoolExecutor
 
-from .errors import require  # nothing heavy: a command makes its pool before it imports the engines
+from .errors import require  # nothing heavy: a spawned worker imports this module first
 
 DEFAULT_WORKERS = 2
-MAX_WORKERS = 64
 """Worker processes by default (PipelineConfig.contact_workers): this machine class has two cores."""
+MAX_WORKERS = 64
 
 NICENESS = 5
 """Workers yield the CPU to their parent: in knee-sim run it takes in the 1 kHz streams and runs
@@ -53,7 +53,8 @@ class ContactPool:
 
     def warm(self, recipe) -> None:
         """Each worker builds the joint of this recipe as soon as it has started up (a pool made
-        without a recipe takes no work before this: submit_cycle calls it if need be)."""
+        without a recipe takes no work before this: submit_cycle calls it if need be). None
+        lets the workers start with no joint."""
         self._warmed = True
         for _ in range(self.workers):
             self._recipes.put(recipe)
@@ -94,9 +95,7 @@ class ContactPool:
         """Other work for the workers (a module-level function and picklable arguments), e.g. the
         pictures at the end of a run, when the contact is done; returns its Future."""
         if not self._warmed:  # workers still waiting for a recipe: let them start without one
-            self._warmed = True
-            for _ in range(self.workers):
-                self._recipes.put(None)
+            self.warm(None)
         return self._executor.submit(function, *args)
 
     def close(self) -> None:

@@ -17,7 +17,8 @@ from .worn import export_worn, worn_mesh
 
 
 def import_plotting() -> None:
-    """The plotting stack, imported by a command before it forks its workers, which draw the pictures."""
+    """The plotting stack: a worker imports it on a side thread once its joint is built, as it
+    draws the pictures at the end (write_outputs with a pool)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot  # noqa: F401
@@ -35,7 +36,7 @@ def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_
     """summary.json, worn_<surface>.stl, damage/peak-pressure maps and cycle curves as PNG.
 
     pool: a ContactPool whose workers draw the pictures side by side while this process writes
-    the rest (they are idle by then; a command forks them with the plotting stack imported)."""
+    the rest (they are idle by then, and have imported the plotting stack meanwhile)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     calls = pictures(out, joint, state, cycle_curves)

@@ -82,14 +82,13 @@ def write_rows(spec: SlabSpec, rows: range, results: dict[str, list]) -> None:
         mapping = mmap.mmap(fd, spec.size)
     finally:
         os.close(fd)
-    views = spec.views(mapping)
-    for (surface, field), view in views.items():
+    for (surface, field), view in spec.views(mapping).items():
         for row, result in zip(rows, results[surface]):
             value = getattr(result, field)
             if isinstance(value, np.ndarray) and value.dtype == view.dtype and value.shape == view.shape[1:]:
                 view[row] = value
                 setattr(result, field, None)
-    del views, view
+    view = None  # no array may still use the mapping when it closes
     mapping.close()
 
 

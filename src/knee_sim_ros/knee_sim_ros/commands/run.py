@@ -89,7 +89,7 @@ class _Watch:
 
 
 class Graph:
-    """The three nodes and the recorder, on one SingleThreadedExecutor in a private context."""
+    """The three nodes and the recorder, on one EventsExecutor in a private context."""
 
     def __init__(self, job, pool=None):
         import shutil
