@@ -56,6 +56,11 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
                 assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
                 assert getattr(mine, field).dtype == getattr(theirs, field).dtype
         assert np.array_equal(here[name].frames.pressure_mpa, there[name].frames.pressure_mpa)
+        assert np.array_equal(here[name].frames.target_points_mm, there[name].frames.target_points_mm, equal_nan=True)
+        # the stacked arrays are the shared file's own blocks, with every frame's row in place
+        stacked = there[name].frames.pressure_mpa
+        assert not stacked.flags.owndata
+        assert all(np.shares_memory(stacked, r.pressure_mpa) for r in there[name].results)
         assert np.array_equal(here[name].sliding_velocity_mm_s, there[name].sliding_velocity_mm_s, equal_nan=True)
         assert [r.summary.total_force_n for r in here[name].results] == \
             [r.summary.total_force_n for r in there[name].results]

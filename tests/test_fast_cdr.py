@@ -117,6 +117,60 @@ def test_joint_state_reader_follows_changed_names_and_refuses_short_bytes():
         read(serialize_message(first)[:30])
 
 
+def test_joint_states_read_in_batches_give_what_one_by_one_gives():
+    """Every shipped sample, in batches of 100 as the contact node reads them, and a batch that
+    changes names and array lengths midway (a new run starts there)."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from knee_sim_ros.fast_cdr import JointStateReader
+    from knee_wear_core.bagio import open_bag
+    from knee_wear_core.samples import actuator_channels, actuator_values
+    samples = [bytes(raw.data) for raw in open_bag('bags/dm_simulator_gait').messages(['/knee_sim/actuators'])]
+    nan = float('nan')
+    samples[7:7] = [serialize_message(JointState(name=['flexion', 'axial_force'], position=[0.1 * i, nan],
+                                                 effort=[nan, 800.0 + i])) for i in range(3)]
+    samples[9:9] = [serialize_message(JointState(name=['flexion'], position=[0.25], velocity=[1.0, 2.0]))]
+    one_by_one = [(t, actuator_channels(names, p, e)) for t, names, p, e in map(JointStateReader(), samples)]
+    read, batched = JointStateReader(), []
+    for start in range(0, len(samples), 100):
+        for stamps, names, positions, efforts in read.many(samples[start:start + 100]):
+            values = actuator_values(len(names), positions, efforts)
+            batched += [(t, dict(zip(names, row))) for t, row in zip(stamps.tolist(), values.tolist())]
+    assert [t for t, _ in batched] == [t for t, _ in one_by_one]
+    for (_, mine), (_, theirs) in zip(batched, one_by_one):
+        assert mine.keys() == theirs.keys()
+        assert np.array_equal(list(mine.values()), list(theirs.values()), equal_nan=True)
+
+
+def test_wrench_and_transform_bytes_read_back_as_rclpy_s_messages():
+    """Same length as rclpy's bytes and the same message read back (rclpy leaves its alignment
+    padding unwritten, so the padding bytes themselves may differ)."""
+    from geometry_msgs.msg import TransformStamped, WrenchStamped
+    from rclpy.serialization import serialize_message
+
+    from knee_sim_ros.conversions import pose_mm_to_transform, pose_mm_to_transform_cdr
+    from knee_sim_ros.fast_cdr import wrench_cdr
+    from knee_wear_core.transforms import axis_angle_matrix
+    rng = np.random.default_rng(3)
+    for frame, t_ns in [('tibial_insert', 1_700_000_000_123_456_789), ('ab', 5), ('femoral_component', 0)]:
+        force, torque = rng.normal(size=3) * 1e3, rng.normal(size=3)
+        expected = WrenchStamped()
+        expected.header.frame_id, expected.header.stamp.sec, expected.header.stamp.nanosec = frame, *divmod(t_ns, 10**9)
+        e = expected.wrench
+        e.force.x, e.force.y, e.force.z = (float(v) for v in force)
+        e.torque.x, e.torque.y, e.torque.z = (float(v) for v in torque)
+        mine = wrench_cdr(frame, t_ns, force, torque)
+        assert len(mine) == len(serialize_message(expected)) and deserialize_message(mine, WrenchStamped) == expected
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = axis_angle_matrix(rng.normal(size=3), 0.4), rng.normal(size=3) * 40
+        for child in ('femoral_component', 'x'):
+            expected = pose_mm_to_transform(pose, frame, child, t_ns)
+            mine = pose_mm_to_transform_cdr(pose, frame, child, t_ns)
+            assert len(mine) == len(serialize_message(expected))
+            assert deserialize_message(mine, TransformStamped) == expected
+
+
 def test_raw_clouds_of_alternating_layouts_read_right_and_cloud_cdr_twice_gives_the_same_bytes():
     """The field lists are cached by their bytes: element and damage clouds of frames of other
     name lengths, read in turn, must each give rclpy's fields, and a second build the same bytes."""

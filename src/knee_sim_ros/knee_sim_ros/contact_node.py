@@ -20,10 +20,10 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from knee_wear_core import pipeline
 from knee_wear_core.errors import InputError
-from knee_wear_core.samples import actuator_channels, pose_mm, stamp_ns
+from knee_wear_core.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
 
-from .conversions import checked_fields, pose_mm_to_transform, stamp
-from .fast_cdr import JointStateReader, RawCloud, cloud_cdr, diagnostic_array_cdr
+from .conversions import checked_fields, pose_mm_to_transform_cdr
+from .fast_cdr import JointStateReader, RawCloud, cloud_cdr, diagnostic_array_cdr, wrench_cdr
 from .experiment import LATCHED, ExperimentListener
 from .pipeline_params import declare_pipeline, surface_topic
 
@@ -31,6 +31,8 @@ STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityP
 OUTPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 MM, MPA = 1e-3, 1e6
 OK = DiagnosticStatus.OK[0]   # byte constant
+ACTUATOR_BATCH = 100      # actuator samples read together at most (1 kHz streams: one by one costs 4 times as much)
+ACTUATOR_WAIT_S = 0.005   # and read at the latest this long after they came
 ELEMENT_FIELDS = ['x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
                   'sliding_velocity_z', 'area', 'index', 'cycle']   # docs/streams.md; SI
 
@@ -64,7 +66,9 @@ class ContactNode(Node):
         if self.config.pose_source == 'fluoroscopy':
             self.create_subscription(TransformStamped, self.config.preset.pose_topic, self._on_pose, STREAM_QOS)
         self._joint_state = JointStateReader()
+        self._actuator_samples = []        # raw, not yet read (_read_actuators)
         self.create_subscription(JointState, pipeline.ACTUATOR_TOPIC, self._on_actuators, STREAM_QOS, raw=True)
+        self.create_timer(ACTUATOR_WAIT_S, self._read_actuators)
         for surface in self.joint.surfaces:
             self.create_subscription(PointCloud2, surface_topic(surface.name, 'damage', 'wear'),
                                      lambda data, name=surface.name: self._on_damage(name, data), LATCHED, raw=True)
@@ -103,14 +107,35 @@ class ContactNode(Node):
                    pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
 
     def _on_actuators(self, data: bytes) -> None:
-        """Taken raw: at 1 kHz rclpy's message objects cost twice what the channels need."""
+        """Taken raw and read in batches (ACTUATOR_BATCH, or after ACTUATOR_WAIT_S): at 1 kHz,
+        rclpy's message objects cost twice what the channels need, and reading samples one by
+        one four times what reading a batch of them does."""
         self._count(pipeline.ACTUATOR_TOPIC)
-        try:
-            t_ns, names, positions, efforts = self._joint_state(data)
-        except InputError as error:
-            self.get_logger().error(f'actuator sample refused: {error}')
+        self._actuator_samples.append(data)
+        if len(self._actuator_samples) >= ACTUATOR_BATCH:
+            self._read_actuators()
+
+    def _read_actuators(self) -> None:
+        samples, self._actuator_samples = self._actuator_samples, []
+        if not samples:
             return
-        self._feed('actuators', t_ns, actuator_channels(names, positions, efforts))
+        try:
+            runs = self._joint_state.many(samples)
+        except InputError:
+            runs = None   # one sample is bad: read them one by one, and refuse only that one
+        if runs is None:
+            for data in samples:
+                try:
+                    t_ns, names, positions, efforts = self._joint_state(data)
+                except InputError as error:
+                    self.get_logger().error(f'actuator sample refused: {error}')
+                    continue
+                self._feed('actuators', t_ns, actuator_channels(names, positions, efforts))
+            return
+        for stamps, names, positions, efforts in runs:
+            names = tuple(map(str, names))
+            for t_ns, row in zip(stamps.tolist(), actuator_values(len(names), positions, efforts).tolist()):
+                self._feed('actuators', t_ns, dict(zip(names, row)))
 
     def _feed(self, kind: str, t_ns: int, value) -> None:
         if self._framer is None:
@@ -210,7 +235,7 @@ class ContactNode(Node):
             for surface in self.joint.surfaces:
                 self._publish_summary(surface, contact[surface.name], i, int(t_ns))
             result = contact[self.joint.primary.name].results[i]
-            self.pose_pub.publish(pose_mm_to_transform(result.pose, parent, child, int(t_ns)))
+            self.pose_pub.publish(pose_mm_to_transform_cdr(result.pose, parent, child, int(t_ns)))
             self.frames_out += 1
 
     def _publish_elements(self, surface, contact, i: int, t_ns: int, cycle: int) -> None:
@@ -231,12 +256,8 @@ class ContactNode(Node):
         publishers = self.pub[surface.name]
         result = contact.results[i]
         publishers['summary'].publish(diagnostic_array_cdr(surface.name, t_ns, summary_statuses(surface.name, result, i)))
-        wrench = WrenchStamped()
-        wrench.header.frame_id, wrench.header.stamp = surface.name, stamp(t_ns)
-        f, m = result.summary.force_n, result.summary.moment_nmm * MM
-        wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = (float(v) for v in f)
-        wrench.wrench.torque.x, wrench.wrench.torque.y, wrench.wrench.torque.z = (float(v) for v in m)
-        publishers['wrench'].publish(wrench)
+        publishers['wrench'].publish(wrench_cdr(surface.name, t_ns, result.summary.force_n,
+                                                result.summary.moment_nmm * MM))
 
     def stop(self):
         self._stop = True

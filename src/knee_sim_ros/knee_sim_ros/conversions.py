@@ -42,6 +42,13 @@ def pose_mm_to_transform(pose: np.ndarray, parent: str, child: str, t_ns: int) -
     return msg
 
 
+def pose_mm_to_transform_cdr(pose: np.ndarray, parent: str, child: str, t_ns: int) -> bytes:
+    """pose_mm_to_transform's message as CDR bytes (fast_cdr), for poses published every frame."""
+    from .fast_cdr import transform_cdr
+    return transform_cdr(parent, t_ns, child, [float(v) * MM for v in pose[:3, 3]],
+                         [float(v) for v in matrix_to_quaternion(pose[:3, :3])])
+
+
 def cloud(frame_id: str, t_ns: int, fields: dict[str, np.ndarray]) -> PointCloud2:
     """A PointCloud2 of float64 fields (full precision, so the wear node sees what contact computed)."""
     names = list(fields)

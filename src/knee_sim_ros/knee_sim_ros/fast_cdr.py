@@ -162,6 +162,25 @@ def diagnostic_array_cdr(frame_id: str, t_ns: int, statuses) -> bytes:
     return out.bytes()
 
 
+def wrench_cdr(frame_id: str, t_ns: int, force, torque) -> bytes:
+    """geometry_msgs/WrenchStamped: the bytes rclpy makes, without its message objects."""
+    out = _Writer()
+    out.header(frame_id, t_ns)
+    out.align(8)
+    out.body += np.array([*force, *torque], '<f8').tobytes()
+    return out.bytes()
+
+
+def transform_cdr(frame_id: str, t_ns: int, child_frame_id: str, translation, rotation_xyzw) -> bytes:
+    """geometry_msgs/TransformStamped: the bytes rclpy makes, without its message objects."""
+    out = _Writer()
+    out.header(frame_id, t_ns)
+    out.string(child_frame_id)
+    out.align(8)
+    out.body += np.array([*translation, *rotation_xyzw], '<f8').tobytes()
+    return out.bytes()
+
+
 class RawCloud:
     """A PointCloud2 read from its CDR bytes, with the attributes conversions.checked_fields uses."""
 
@@ -240,10 +259,13 @@ class JointStateReader:
     """sensor_msgs/JointState from CDR bytes: (stamp_ns, names, positions, efforts).
 
     A simulator streams the same channel names at 1 kHz, so the names are decoded once and
-    reused while the bytes that hold them do not change; the arrays are read in place."""
+    reused while the bytes that hold them do not change; the arrays are read in place. many()
+    reads a run of such samples at once: each sample of the run is checked to have the first
+    one's bytes everywhere but in its stamp and its arrays, so it reads as the first would."""
 
     def __init__(self):
         self._names_bytes, self._names = None, ()
+        self._layout = None   # of the last sample read: (length, constant byte ranges, positions, efforts)
 
     def __call__(self, data: bytes):
         from knee_wear_core.errors import InputError
@@ -264,12 +286,41 @@ class JointStateReader:
                 position += 4 + self._u32(view, position)
             self._names = _strings(view, names_start, count)
             self._names_bytes = bytes(view[names_start:position])
-        positions, position = _doubles(view, position)
-        _, position = _doubles(view, position)      # velocity
-        efforts, position = _doubles(view, position)
+        positions, at_p, position = _doubles(view, position)
+        velocities, at_v, position = _doubles(view, position)
+        efforts, at_e, position = _doubles(view, position)
         if position > len(view):
             raise InputError(f'JointState of {len(view)} bytes ends early')
+        ends = [(at, at + 8 * len(values)) for at, values in ((at_p, positions), (at_v, velocities), (at_e, efforts))]
+        constant = [(0, 4), (12, ends[0][0]), (ends[0][1], ends[1][0]), (ends[1][1], ends[2][0]),
+                    (ends[2][1], len(view))]
+        self._layout = (len(view), constant, (at_p, len(positions)), (at_e, len(efforts)))
         return int(sec) * 1_000_000_000 + int(np.uint32(nanosec)), self._names, positions, efforts
+
+    def many(self, samples: list) -> list[tuple]:
+        """Runs of samples in order: [(stamps_ns (k,) int64, names, positions (k, p), efforts (k, e))].
+
+        The first sample of a run is read by __call__ (which checks it); the run goes on while
+        the samples have its length and its bytes outside the stamp and the arrays."""
+        runs, i = [], 0
+        while i < len(samples):
+            t_ns, names, positions, efforts = self(samples[i])
+            length, constant, (at_p, count_p), (at_e, count_e) = self._layout
+            j = i + 1
+            while j < len(samples) and len(samples[j]) == length:
+                j += 1
+            block = np.frombuffer(b''.join(samples[i:j]), np.uint8).reshape(j - i, length)
+            same = np.ones(j - i, bool)
+            for a, b in constant:
+                same &= (block[:, a:b] == block[0, a:b]).all(axis=1)
+            k = j - i if same.all() else int(np.argmin(same))
+            block = block[:k]
+            stamps = block[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64) * 1_000_000_000 + \
+                block[:, 8:12].copy().view('<u4')[:, 0]
+            runs.append((stamps, names, block[:, at_p:at_p + 8 * count_p].copy().view('<f8'),
+                         block[:, at_e:at_e + 8 * count_e].copy().view('<f8')))
+            i += k
+        return runs
 
     @staticmethod
     def _u32(view, position: int) -> int:
@@ -288,7 +339,7 @@ def _strings(view, position: int, count: int) -> tuple:
 
 
 def _doubles(view, position: int):
-    """A float64[] sequence at position: (the values, the position after it)."""
+    """A float64[] sequence at position: (the values, where they start, the position after them)."""
     position += -(position - 4) % 4
     count = int.from_bytes(view[position:position + 4], 'little')
     position += 4
@@ -298,4 +349,4 @@ def _doubles(view, position: int):
     if end > len(view):
         from knee_wear_core.errors import InputError
         raise InputError(f'JointState of {len(view)} bytes ends early')
-    return np.frombuffer(view, '<f8', count, position), end
+    return np.frombuffer(view, '<f8', count, position), position, end

@@ -70,10 +70,18 @@ class SurfaceFrames:
     period_s: float | None = None
 
     @classmethod
-    def from_results(cls, name: str, times_s, results: list[FrameResult], period_s=None) -> 'SurfaceFrames':
-        """Stack contact FrameResults (e.g. as a ROS node receives them) into arrays."""
+    def from_results(cls, name: str, times_s, results: list[FrameResult], period_s=None,
+                     stacked: dict | None = None) -> 'SurfaceFrames':
+        """Stack contact FrameResults (e.g. as a ROS node receives them) into arrays.
+
+        stacked: field -> the (F, n, ...) array the results' per-element rows already are
+        (a worker pool's shared cycle file), used as it is rather than copied row by row."""
+        stacked = stacked or {}
+
+        def rows(field):
+            return stacked[field] if field in stacked else np.array([getattr(r, field) for r in results])
         return cls(name, np.asarray(times_s, float), np.array([r.pose for r in results]),
-                   np.array([r.pressure_mpa for r in results]), np.array([r.target_points_mm for r in results]),
+                   rows('pressure_mpa'), rows('target_points_mm'),
                    np.array([r.summary.total_force_n for r in results]), period_s)
 
 
@@ -130,30 +138,47 @@ class Joint:
         parts = [self.run_frames(cycle, part) for part in segments(len(cycle))]
         return self.assemble(cycle, parts)
 
-    def assemble(self, cycle: Cycle, parts: list[dict[str, list[FrameResult]]]):
-        """(SurfaceFrames, FrameResults) per surface from the segments' results, in frame order."""
+    def assemble(self, cycle: Cycle, parts: list[dict[str, list[FrameResult]]], stacked: dict | None = None):
+        """(SurfaceFrames, FrameResults) per surface from the segments' results, in frame order.
+
+        stacked: surface -> field -> the whole cycle's array of that field (SurfaceFrames.from_results)."""
         results = {s.name: [r for part in parts for r in part[s.name]] for s in self.surfaces}
-        frames = {name: SurfaceFrames.from_results(name, cycle.times_s, frame_results, cycle.period_s)
+        frames = {name: SurfaceFrames.from_results(name, cycle.times_s, frame_results, cycle.period_s,
+                                                   (stacked or {}).get(name))
                   for name, frame_results in results.items()}
         return frames, results
 
     def run_frames(self, cycle: Cycle, frames: range) -> dict[str, list[FrameResult]]:
         """Contact at the given consecutive frames; load mode carries each frame's solution to the next."""
         results = {s.name: [] for s in self.surfaces}
-        previous, rays = None, None
+        rays = None
         for i in frames:
-            previous = self._primary_frame(cycle, i, previous, rays)
-            rays, previous.rays = previous.rays, None  # the next frame starts from them; results keep no copy
-            results[self.primary.name].append(previous)
+            solved = results[self.primary.name]
+            current = self._primary_frame(cycle, i, self._start(cycle, i, solved), rays)
+            rays, current.rays = current.rays, None  # the next frame starts from them; results keep no copy
+            solved.append(current)
             if self.secondary is not None:
-                results[self.secondary.name].append(self.secondary.pair.evaluate(invert(previous.pose)))
+                results[self.secondary.name].append(self.secondary.pair.evaluate(invert(current.pose)))
         return results
 
-    def _primary_frame(self, cycle: Cycle, i: int, previous: FrameResult | None = None, rays=None) -> FrameResult:
-        """Load mode starts from the previous frame's free DOFs and rays: they change little frame to frame."""
+    @staticmethod
+    def _start(cycle: Cycle, i: int, solved: list[FrameResult]):
+        """Load mode's first guess of frame i's free DOFs: the last two frames' solutions carried on
+        in time (linearly), or the last one's. Only where the solve begins: it converges to the same
+        tolerance, in fewer re-casts (a fifth fewer frames need a third on the DM gait)."""
+        if not cycle.load_mode or not solved:
+            return None
+        last = solved[-1].free_dofs
+        if len(solved) < 2:
+            return last
+        t = cycle.times_s
+        span = t[i - 1] - t[i - 2]
+        return last + (last - solved[-2].free_dofs) * ((t[i] - t[i - 1]) / span) if span > 0 else last
+
+    def _primary_frame(self, cycle: Cycle, i: int, start=None, rays=None) -> FrameResult:
+        """Load mode starts from a guess of the free DOFs (_start) and the previous frame's rays."""
         pair = self.primary.pair
         if cycle.load_mode:
-            start = previous.free_dofs if previous is not None else None
             return pair.solve_load(cycle.poses[i], float(cycle.axial_force_n[i]), free=self.free,
                                    medial_fraction=self.medial_fraction, start=start, rays=rays)
         return pair.evaluate(cycle.poses[i])

@@ -85,10 +85,11 @@ class ContactPool:
                 if spec is not None:
                     slab.release(spec)
                     self._slabs.discard(spec)
-            if spec is not None:
-                for part, results in zip(parts, done):
-                    slab.read_rows(spec, shared[1], part, results)
-            return joint.assemble(cycle, done)
+            if spec is None:
+                return joint.assemble(cycle, done)
+            for part, results in zip(parts, done):
+                slab.read_rows(spec, shared[1], part, results)
+            return joint.assemble(cycle, done, slab.whole_blocks(spec, shared[1], parts, done))
         return finish
 
     def submit_call(self, function, *args):

@@ -22,8 +22,15 @@ def pose_mm(translation_m, quaternion_xyzw) -> np.ndarray:
 
 def actuator_channels(names, positions, efforts) -> dict[str, float]:
     """One value per channel: `position` for displacements, else `effort` (docs/streams.md)."""
-    count = len(names)
-    position, effort = np.full(count, np.nan), np.full(count, np.nan)
-    given_p, given_e = min(len(positions), count), min(len(efforts), count)
-    position[:given_p], effort[:given_e] = np.asarray(positions, float)[:given_p], np.asarray(efforts, float)[:given_e]
-    return dict(zip(map(str, names), np.where(np.isfinite(position), position, effort).tolist()))
+    values = actuator_values(len(names), np.asarray(positions, float)[None], np.asarray(efforts, float)[None])
+    return dict(zip(map(str, names), values[0].tolist()))
+
+
+def actuator_values(count: int, positions: np.ndarray, efforts: np.ndarray) -> np.ndarray:
+    """actuator_channels' values of k samples of `count` channels at once, (k, count): from
+    positions (k, p) and efforts (k, e), either of which may be shorter than the names."""
+    k = len(positions)
+    position, effort = np.full((k, count), np.nan), np.full((k, count), np.nan)
+    given_p, given_e = min(positions.shape[1], count), min(efforts.shape[1], count)
+    position[:, :given_p], effort[:, :given_e] = positions[:, :given_p], efforts[:, :given_e]
+    return np.where(np.isfinite(position), position, effort)

@@ -101,6 +101,25 @@ def read_rows(spec: SlabSpec, mapping: mmap.mmap, rows: range, results: dict[str
                 setattr(result, field, view[row])
 
 
+def whole_blocks(spec: SlabSpec, mapping: mmap.mmap, parts: list[range], done: list[dict]) -> dict:
+    """surface -> field -> the cycle's (frames, elements, ...) block, for each field that every
+    result holds as its own row of the file (read_rows): stacking those would only copy it."""
+    out = {}
+    for (surface, field), view in spec.views(mapping).items():
+        rows = [(row, getattr(result, field)) for part, results in zip(parts, done)
+                for row, result in zip(part, results[surface])]
+        if sorted(row for row, _ in rows) == list(range(len(view))) and \
+                all(_is_row(value, view, row) for row, value in rows):
+            out.setdefault(surface, {})[field] = view
+    return out
+
+
+def _is_row(value, view: np.ndarray, row: int) -> bool:
+    """value is the very memory of view[row] (not a copy of it)."""
+    return isinstance(value, np.ndarray) and value.shape == view.shape[1:] and value.dtype == view.dtype and \
+        value.ctypes.data == view.ctypes.data + row * view.strides[0]
+
+
 def release(spec: SlabSpec) -> None:
     """The name goes; the memory stays while any array still maps it."""
     try:
