@@ -95,6 +95,48 @@ def test_a_cycle_begun_and_never_finished_leaves_no_file():
     assert not leftover_files()
 
 
+def test_a_worker_s_error_is_raised_by_finish_and_the_pool_serves_on():
+    """A cycle the solve refuses (the femur a metre away: no element faces it) raises the workers'
+    InputError where the cycle is finished, with its message; the next cycle is solved."""
+    from dataclasses import replace
+
+    from knee_wear_core.errors import InputError
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 8})
+    joint = pipeline.build_joint(config)
+    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    away = cycle.poses.copy()
+    away[:, :3, 3] += 1000.0
+    pool = ContactPool(2, joint.recipe)
+    try:
+        with pytest.raises(InputError, match='do not face each other'):
+            pool.run_cycle(joint, replace(cycle, poses=away))
+        frames, _ = pool.run_cycle(joint, cycle)
+        assert frames[joint.primary.name].pressure_mpa.max() > 0
+        pool.submit_cycle(joint, cycle)
+        with pytest.raises(InputError, match='one cycle at a time'):
+            pool.submit_cycle(joint, cycle)
+    finally:
+        pool.close()
+    assert not leftover_files()
+
+
+def test_a_worker_killed_mid_cycle_is_named_and_close_does_not_wait_for_it():
+    import time
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 8})
+    joint = pipeline.build_joint(config)
+    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    pool = ContactPool(2, joint.recipe)
+    finish = pool.submit_cycle(joint, cycle)
+    pool._processes[1].kill()
+    with pytest.raises(RuntimeError, match='contact worker 1 ended unexpectedly'):
+        finish()
+    start = time.monotonic()
+    pool.close()
+    assert time.monotonic() - start < 10
+    assert not any(p.is_alive() for p in pool._processes)
+    assert not leftover_files()
+
+
 def test_segments_cover_the_cycle_once_in_order():
     for frames in (1, 2, 5, 101, 1000):
         parts = segments(frames)

@@ -60,6 +60,7 @@ class ContactNode(Node):
         self._damage_changed = threading.Condition()
         self._published = {}               # step -> cycle results, to republish for a restarted wear node
         self._deferred = None              # (analysis, contact) whose resultants are not out yet
+        self._between_cycles = False       # a cycle is solved and the next not yet begun (between_cycles)
         self._stop = False
         self._make_publishers()
         self.experiment = ExperimentListener(self, self._start_framing)
@@ -205,8 +206,10 @@ class ContactNode(Node):
         wrenches and poses of a cycle go out while the workers solve the next one."""
         cycle = pipeline.analysis_to_cycle(self.config, analysis)
         finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool)
+        self._between_cycles = False
         self._publish_deferred()
         contact = finish()
+        self._between_cycles = True
         self._published[analysis.index] = (analysis, contact)
         self._published.pop(analysis.index - 2, None)
         self._publish_clouds(analysis, contact)
@@ -214,6 +217,11 @@ class ContactNode(Node):
         if self._cycles.empty():
             self._publish_deferred()
         self.cycles_out += 1
+
+    def between_cycles(self) -> bool:
+        """A cycle's results are going out and the next cycle, framed already, waits for the damage
+        they bring back: the sequence no worker can help with (in-process replays hold meanwhile)."""
+        return self._between_cycles and not self._cycles.empty()
 
     def _publish_deferred(self) -> None:
         if self._deferred is not None:

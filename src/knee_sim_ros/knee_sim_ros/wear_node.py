@@ -168,8 +168,8 @@ class WearNode(Node):
         period = pipeline.make_framer(self.config, metadata).period_ns / 1e9
         damage = pipeline.cycle_damage(self.joint, arrays, period)
         self.state = pipeline.apply_step(self.state, damage, pipeline.cycles_per_step(self.config, metadata))
-        self._save()
-        self._publish_step(last_ns)
+        self._publish_step(last_ns)  # the contact node's next cycle waits for it; a restart before the
+        self._save()                 # save redoes this step from the last one, as the contact node replays
         self.get_logger().info(f'step {self.state.step}/{self.config.step_count}: {self.state.cycles:g} cycles')
         if self.state.step >= self.config.step_count:
             self.flush()  # finished means every output of the last step is out

@@ -2,10 +2,11 @@
 
 One Python process runs its Python on one core at a time, and most of a contact frame is
 numpy calls on a few thousand elements that hold the interpreter lock, so threads would queue
-behind the node's own work (the 1 kHz streams, the executor); processes do not. A worker builds the joint again from the recipe it was
-built from (Joint.recipe, a PipelineConfig), once, then takes (cycle, segment, damage) and
-returns the segment's FrameResults, their per-element arrays written into a file the parent maps
-(knee_wear_core.slab) rather than pickled through the pipe. The segments are the same however many workers there are
+behind the node's own work (the 1 kHz streams, the executor); processes do not. A worker
+builds the joint again from the recipe it was built from (Joint.recipe, a PipelineConfig), once,
+then takes a cycle and its segments and returns each segment's FrameResults. The damage goes in
+and the per-element arrays come back through a file both sides map (knee_wear_core.slab), not
+pickled through the pipe. The segments are the same however many workers there are
 (knee_wear_core.joint.SEGMENTS), so the results are too, bit for bit.
 
 Workers are forked when the parent has no thread but its main one (on Linux): a command makes
@@ -29,11 +30,24 @@ NICENESS = 5
 """Workers yield the CPU to their parent: in knee-sim run it takes in the 1 kHz streams and runs
 the executor that carries each cycle's results on, work the next cycle waits for."""
 
+PAINTERS = 2
+"""Processes that draw the pictures at the end (submit_call): they import the plotting stack as
+they start, at PAINTER_NICENESS, so its half second of CPU each comes out of the idle time of a
+run rather than out of the workers' first cycle (imported in a worker, it took the interpreter
+lock from the solve: the first cycle took 0.94 s against 0.35 s without it)."""
+PAINTER_NICENESS = 19
+
 _joints = {}   # in a worker: recipe -> the joint it builds
 
 
 class ContactPool:
-    """Worker processes solving contact segments of joints built by pipeline.build_joint."""
+    """Worker processes solving contact segments of joints built by pipeline.build_joint.
+
+    Each worker has a pipe of its own: the calling thread writes a cycle's segments straight
+    into it and reads the results straight out of it. (Through a ProcessPoolExecutor, a segment
+    passed two of the parent's threads each way; in knee-sim run, with the streams and the
+    executor busy in the parent, that took 20 ms a cycle before a worker began.) One cycle is in
+    flight at a time: submit_cycle again only once the last one is finished."""
 
     def __init__(self, workers: int, recipe=None):
         """recipe: the config of the joint to build in every worker as it starts; without it the
@@ -41,33 +55,42 @@ class ContactPool:
         require(workers >= 1, f'a contact pool needs at least one worker, got {workers}')
         self.workers = workers
         context = multiprocessing.get_context(start_method())
-        self._recipes = context.SimpleQueue()   # one per worker, taken as it starts up
         self._warmed = False
-        self._slabs = set()   # the files of cycles being solved
-        self._executor = ProcessPoolExecutor(workers, mp_context=context, initializer=_start,
-                                             initargs=(self._recipes,))
+        self._slabs = set()      # the files of cycles being solved
+        self._pending = {}       # connection -> segments sent to it whose results are not read yet
+        self._connections, self._processes = [], []
+        for index in range(workers):
+            mine, theirs = context.Pipe()
+            process = context.Process(target=_serve, args=(theirs, index), name=f'contact worker {index}', daemon=True)
+            process.start()
+            theirs.close()
+            self._connections.append(mine)
+            self._processes.append(process)
+        self._painters = ProcessPoolExecutor(min(workers, PAINTERS), mp_context=context, initializer=_start_painter)
+        for _ in range(min(workers, PAINTERS)):
+            self._painters.submit(int)  # start them now, to import while the run goes on
         if recipe is not None:
             self.warm(recipe)
-        for _ in range(workers):
-            self._executor.submit(int)  # start the processes now, not at the first cycle
 
     def warm(self, recipe) -> None:
         """Each worker builds the joint of this recipe as soon as it has started up (a pool made
-        without a recipe takes no work before this: submit_cycle calls it if need be). None
-        lets the workers start with no joint."""
+        without a recipe builds none before this: submit_cycle calls it if need be)."""
         self._warmed = True
-        for _ in range(self.workers):
-            self._recipes.put(recipe)
+        for connection in self._connections:
+            connection.send(('warm', recipe))
 
     def run_cycle(self, joint, cycle):
         """joint.run_cycle_with_results(cycle), at the damage joint holds now, on the workers."""
         return self.submit_cycle(joint, cycle)()
 
     def submit_cycle(self, joint, cycle):
-        """Start run_cycle; returns the call that waits for it (the caller may work meanwhile)."""
+        """Start run_cycle; returns the call that waits for it (the caller may work meanwhile).
+
+        Worker k solves segments k, k + workers, ... in turn (the segments are of a size)."""
         from . import slab
         from .joint import segments
         require(joint.recipe is not None, 'a contact pool solves only joints made by pipeline.build_joint')
+        require(not any(self._pending.values()), 'a contact pool solves one cycle at a time: finish the last first')
         if not self._warmed:
             self.warm(joint.recipe)
         damage = {s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in joint.surfaces}
@@ -76,11 +99,17 @@ class ContactPool:
         spec = shared[0] if shared is not None else None
         if spec is not None:
             self._slabs.add(spec)
-        futures = [self._executor.submit(_run_segment, joint.recipe, cycle, part, damage, spec) for part in parts]
+            slab.write_damage(spec, shared[1], damage)
+            damage = None  # the workers read it from the file
+        for index, connection in enumerate(self._connections):
+            mine = parts[index::self.workers]
+            if mine:
+                self._pending[connection] = list(mine)
+                connection.send(('segments', joint.recipe, cycle, mine, damage, spec))
 
         def finish():
             try:
-                done = [future.result() for future in futures]
+                done = self._collect(parts)
             finally:
                 if spec is not None:
                     slab.release(spec)
@@ -92,20 +121,55 @@ class ContactPool:
             return joint.assemble(cycle, done, slab.whole_blocks(spec, shared[1], parts, done))
         return finish
 
+    def _collect(self, parts: list) -> list:
+        """Every segment's results, in segment order; a worker's error is raised here."""
+        from multiprocessing.connection import wait
+        found, failure = {}, None
+        while any(self._pending.values()):
+            for connection in wait([c for c, left in self._pending.items() if left]):
+                try:
+                    kind, part, payload = connection.recv()
+                except (EOFError, OSError):  # the worker is gone
+                    index = self._connections.index(connection)
+                    self._pending[connection] = []
+                    failure = failure or RuntimeError(
+                        f'contact worker {index} ended unexpectedly (exit code {self._processes[index].exitcode})')
+                    continue
+                self._pending[connection].remove(part)
+                if kind == 'error':
+                    failure = failure or payload
+                else:
+                    found[part] = payload
+        if failure is not None:
+            raise failure
+        return [found[part] for part in parts]
+
     def submit_call(self, function, *args):
-        """Other work for the workers (a module-level function and picklable arguments), e.g. the
-        pictures at the end of a run, when the contact is done; returns its Future."""
-        if not self._warmed:  # workers still waiting for a recipe: let them start without one
-            self.warm(None)
-        return self._executor.submit(function, *args)
+        """A picture to draw (a module-level function and picklable arguments) on the painter
+        processes, whose plotting stack is imported (PAINTERS); returns its Future."""
+        return self._painters.submit(function, *args)
 
     def close(self) -> None:
+        """Stop the workers; one still solving a cycle nobody finished is ended at once."""
         from . import slab
         for spec in list(self._slabs):  # cycles begun and never finished
             slab.release(spec)
-        for _ in range(self.workers):
-            self._recipes.put(None)  # releases workers still waiting for a recipe
-        self._executor.shutdown(wait=True, cancel_futures=True)
+        for connection, process in zip(self._connections, self._processes):
+            if self._pending.get(connection):
+                process.terminate()
+                continue
+            try:
+                connection.send(('stop', None))
+            except OSError:
+                pass
+        for connection, process in zip(self._connections, self._processes):
+            process.join(timeout=5)
+            if process.is_alive():
+                process.terminate()
+                process.join()
+            connection.close()
+        self._pending.clear()
+        self._painters.shutdown(wait=True, cancel_futures=True)
 
 
 def start_method() -> str:
@@ -117,17 +181,45 @@ def start_method() -> str:
     return 'fork' if alone and 'fork' in multiprocessing.get_all_start_methods() else 'spawn'
 
 
-def _start(recipes) -> None:
+def _serve(connection, index: int) -> None:
+    """A worker: build joints on ('warm', recipe), solve ('segments', ...) one segment at a time,
+    sending each one's results back as it is done, until ('stop', None) or the pipe closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     os.nice(NICENESS)
     from . import pipeline, studies  # noqa: F401  (the engines' imports are most of a cold start)
-    recipe = recipes.get()
-    if recipe is not None:
-        _joint_for(recipe)
-        import threading
+    while True:
+        try:
+            kind, *message = connection.recv()
+        except EOFError:
+            return
+        if kind == 'stop':
+            return
+        if kind == 'warm':
+            if message[0] is not None:
+                _joint_for(message[0])
+            continue
+        recipe, cycle, parts, damage, spec = message
+        for part in parts:
+            try:
+                connection.send(('done', part, _run_segment(recipe, cycle, part, damage, spec)))
+            except Exception as error:  # the parent raises it; a worker keeps serving
+                connection.send(('error', part, _picklable(error)))
 
-        from .report import import_plotting   # for the pictures at the end (submit_call), meanwhile
-        threading.Thread(target=import_plotting, name='import plotting', daemon=True).start()
+
+def _picklable(error: Exception) -> Exception:
+    import pickle
+    try:
+        pickle.dumps(error)
+        return error
+    except Exception:
+        return RuntimeError(f'{type(error).__name__}: {error}')
+
+
+def _start_painter() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.nice(PAINTER_NICENESS)
+    from .report import import_plotting
+    import_plotting()
 
 
 def _joint_for(recipe):
@@ -138,11 +230,12 @@ def _joint_for(recipe):
     return _joints[recipe]
 
 
-def _run_segment(recipe, cycle, part: range, damage: dict, spec=None):
+def _run_segment(recipe, cycle, part: range, damage: dict | None, spec=None):
+    """damage: per surface (wear_depth_mm, creep_mm); None: in the shared file (slab.write_damage)."""
+    from . import slab
     joint = _joint_for(recipe)
-    joint.set_damage(damage)
+    joint.set_damage(damage if damage is not None else slab.read_damage(spec))
     results = joint.run_frames(cycle, part)
     if spec is not None:
-        from . import slab
         slab.write_rows(spec, part, results)  # the per-element arrays go back through the file
     return results

@@ -17,8 +17,8 @@ from .worn import export_worn, worn_mesh
 
 
 def import_plotting() -> None:
-    """The plotting stack: a worker imports it on a side thread once its joint is built, as it
-    draws the pictures at the end (write_outputs with a pool)."""
+    """The plotting stack: a pool's painter processes import it as they start (parallel.PAINTERS),
+    as they draw the pictures at the end (write_outputs with a pool)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot  # noqa: F401
@@ -35,8 +35,8 @@ def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_
                   pool=None) -> list[Path]:
     """summary.json, worn_<surface>.stl, damage/peak-pressure maps and cycle curves as PNG.
 
-    pool: a ContactPool whose workers draw the pictures side by side while this process writes
-    the rest (they are idle by then, and have imported the plotting stack meanwhile)."""
+    pool: a ContactPool whose painter processes draw the pictures side by side while this
+    process writes the rest (they have imported the plotting stack during the run)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     calls = pictures(out, joint, state, cycle_curves)

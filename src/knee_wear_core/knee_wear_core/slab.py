@@ -19,6 +19,9 @@ import numpy as np
 PER_ELEMENT = {'pressure_mpa': ('<f8', ()), 'interpenetration_mm': ('<f8', ()),
                'target_face': ('<i8', ()), 'target_points_mm': ('<f8', (3,))}
 """The FrameResult fields with one row per element, their dtype and trailing shape."""
+DAMAGE = ('wear_depth_mm', 'creep_mm')
+"""Each surface's damage the cycle is solved on, (elements,) float64, written by the parent:
+in the file, the workers need not unpickle it once per segment."""
 
 _TMPFS = '/dev/shm'
 
@@ -39,19 +42,47 @@ class SlabSpec:
     path: str
     size: int
     blocks: tuple
+    damage: tuple = ()   # per surface and DAMAGE field, its (elements,) block
 
     def views(self, buffer) -> dict:
-        return {(b.surface, b.field): np.ndarray(b.shape, np.dtype(b.dtype), buffer, b.offset) for b in self.blocks}
+        return _views(self.blocks, buffer)
+
+    def damage_views(self, buffer) -> dict:
+        return _views(self.damage, buffer)
+
+
+def _views(blocks, buffer) -> dict:
+    return {(b.surface, b.field): np.ndarray(b.shape, np.dtype(b.dtype), buffer, b.offset) for b in blocks}
 
 
 def layout(path: str, frames: int, elements: dict[str, int]) -> SlabSpec:
-    blocks, offset = [], 0
+    blocks, damage, offset = [], [], 0
+
+    def add(into, surface, field, shape, dtype):
+        nonlocal offset
+        into.append(Block(surface, field, offset, shape, dtype))
+        offset += -(-int(np.prod(shape)) * np.dtype(dtype).itemsize // 64) * 64
     for surface, count in elements.items():
         for field, (dtype, tail) in PER_ELEMENT.items():
-            shape = (frames, count, *tail)
-            blocks.append(Block(surface, field, offset, shape, dtype))
-            offset += -(-int(np.prod(shape)) * np.dtype(dtype).itemsize // 64) * 64
-    return SlabSpec(path, max(offset, 1), tuple(blocks))
+            add(blocks, surface, field, (frames, count, *tail), dtype)
+        for field in DAMAGE:
+            add(damage, surface, field, (count,), '<f8')
+    return SlabSpec(path, max(offset, 1), tuple(blocks), tuple(damage))
+
+
+def write_damage(spec: SlabSpec, mapping: mmap.mmap, damage: dict[str, tuple]) -> None:
+    """Parent side: each surface's (wear_depth_mm, creep_mm) into the file, before the segments go."""
+    for (surface, field), view in spec.damage_views(mapping).items():
+        view[:] = damage[surface][DAMAGE.index(field)]
+
+
+def read_damage(spec: SlabSpec) -> dict[str, tuple]:
+    """Worker side: write_damage's arrays, copied out (the file goes when the cycle is back)."""
+    with open(spec.path, 'rb') as stream:
+        blocks = {(b.surface, b.field): np.frombuffer(os.pread(stream.fileno(), 8 * b.shape[0], b.offset), '<f8')
+                  for b in spec.damage}
+    return {surface: tuple(blocks[(surface, field)].copy() for field in DAMAGE)
+            for surface in dict.fromkeys(b.surface for b in spec.damage)}
 
 
 def create(frames: int, elements: dict[str, int]) -> tuple[SlabSpec, mmap.mmap] | None:

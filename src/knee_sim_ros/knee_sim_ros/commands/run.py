@@ -194,11 +194,14 @@ class Graph:
 
     def _keeping_up(self) -> bool:
         """Replay waits while the contact node has more than BACKLOG samples not yet taken from DDS,
-        or AHEAD_CYCLES cycles framed and not yet analysed: samples taken in far sooner than they
-        are needed only compete for the interpreter with the cycle being finished, on which the
-        next one waits. (Counting cycles begun instead of finished starves slow replays.)"""
-        behind = sum(self.replay.published.get(t, 0) - self.contact.received.get(t, 0) for t in self.streams)
-        return behind < BACKLOG and self.contact.cycles_framed - self.contact.cycles_out < AHEAD_CYCLES
+        or AHEAD_CYCLES cycles framed and not yet analysed, or while it is between cycles with the
+        next one framed (ContactNode.between_cycles): samples taken in sooner than they are needed
+        only compete for the interpreter with the cycle being finished, on which the next one
+        waits. (Counting cycles begun instead of finished starves slow replays.)"""
+        contact = self.contact
+        behind = sum(self.replay.published.get(t, 0) - contact.received.get(t, 0) for t in self.streams)
+        return behind < BACKLOG and contact.cycles_framed - contact.cycles_out < AHEAD_CYCLES and \
+            not contact.between_cycles()
 
     def _all_received(self) -> bool:
         """Every stream sample the replay published has reached the contact node."""
