@@ -117,3 +117,25 @@ def test_written_schema_is_rosbag2s_concatenated_definition(tmp_path):
 def test_numeric_arrays_decode_to_numpy():
     _, message = next(open_bag(FIXTURES / 'cdr_test').decoded('/array_topic'))
     assert isinstance(message.float64_values, np.ndarray) and message.float64_values.dtype == np.float64
+
+
+@pytest.mark.parametrize('stamps_ms', [
+    [0, 2, 1, 3, 5, 4, 6, 8, 7, 9] * 1 + list(range(10, 60)),       # disorder inside chunks, chunks in time order
+    list(range(30, 60)) + list(range(0, 30)) + [15, 15, 45],          # chunks overlapping in time, ties
+], ids=['chunks-in-order', 'chunks-overlapping'])
+def test_messages_come_in_mcap_s_log_time_order_with_ties_in_file_order(tmp_path, stamps_ms):
+    """Chunk by chunk where the chunks follow one another in time, mcap's own heap otherwise:
+    either way the order mcap's reader gives with log_time_order=True."""
+    from mcap.reader import make_reader
+    with BagWriter(tmp_path / 'b', {}, chunk_size=256) as bag:
+        bag.add_channel('/a', 'builtin_interfaces/msg/Time')
+        bag.add_channel('/b', 'builtin_interfaces/msg/Time')
+        for i, t in enumerate(stamps_ms):
+            bag.write('/a' if i % 3 else '/b', t * 1_000_000, {'sec': i, 'nanosec': t})
+    mine = [(m.channel.topic, m.log_time_ns, m.data) for m in open_bag(tmp_path / 'b').messages()]
+    with open(next((tmp_path / 'b').glob('*.mcap')), 'rb') as stream:
+        reader = make_reader(stream)
+        chunks = reader.get_summary().chunk_indexes
+        theirs = [(c.topic, m.log_time, bytes(m.data)) for _, c, m in reader.iter_messages(log_time_order=True)]
+    assert len(chunks) > 3 and mine == theirs
+    assert [t for _, t, _ in mine] == sorted(t * 1_000_000 for t in stamps_ms)

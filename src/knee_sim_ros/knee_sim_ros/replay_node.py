@@ -38,10 +38,11 @@ HOLD_POLL_S = 0.005  # how often a held replay asks its consumer again (a cycle 
 
 
 class ReplayNode(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, bag=None, **kwargs):
+        """bag: in-process use, the parameter's bag already opened (knee_wear_core.bagio.open_bag)."""
         super().__init__('replay_node', **kwargs)
         self._declare()
-        self.bag = open_bag(_required(value(self, 'bag'), 'bag'))
+        self.bag = bag if bag is not None else open_bag(_required(value(self, 'bag'), 'bag'))
         self.stats = []  # (publish wall ns - scheduled wall ns) per message
         self.published = {}  # topic -> messages published so far
         self.backpressure = None  # in-process use: a callable, False while the consumer is too far behind

@@ -93,10 +93,9 @@ def surface_map(path: Path, elements, values: np.ndarray, title: str, label: str
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    figure.colorbar(shade, ax=ax, label=label)
-    figure.tight_layout()
-    figure.savefig(path)
-    plt.close(figure)
+    figure.colorbar(shade, ax=ax, label=label, fraction=0.05, pad=0.03)
+    figure.subplots_adjust(**MAP_MARGINS)
+    _save(figure, path)
     return path
 
 
@@ -122,7 +121,17 @@ def cycle_plot(path: Path, name: str, curves: dict) -> Path:
         ax.grid(alpha=0.3)
     axes[0].set_title(f'{name}: last analysed cycle')
     axes[-1].set_xlabel('% of cycle')
-    figure.tight_layout()
+    figure.subplots_adjust(**CURVE_MARGINS)
+    _save(figure, path)
+    return path
+
+
+MAP_MARGINS = {'left': 0.1, 'right': 0.9, 'bottom': 0.1, 'top': 0.93}
+CURVE_MARGINS = {'left': 0.12, 'right': 0.97, 'bottom': 0.07, 'top': 0.95, 'hspace': 0.12}
+"""Fixed margins where tight_layout would measure every label: it took half of each picture's time."""
+
+
+def _save(figure, path: Path) -> None:
+    import matplotlib.pyplot as plt
     figure.savefig(path)
     plt.close(figure)
-    return path

@@ -137,7 +137,7 @@ class Graph:
         known = {'bag', 'rate', 'loop', 'loops', 'start_offset', 'delay', 'playback_duration', 'topics', 'remap',
                  'start_paused', 'clock_frequency', 'qos_profile_overrides_path', 'publish_experiment',
                  'history_depth', 'precise_timing'}
-        self.replay = self._add(ReplayNode(**self.quiet, parameter_overrides=as_parameters(
+        self.replay = self._add(ReplayNode(job.bag, **self.quiet, parameter_overrides=as_parameters(
             {k: v for k, v in replay.items() if k in known})))
         self.replay.backpressure = self._keeping_up
 

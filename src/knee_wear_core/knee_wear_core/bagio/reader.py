@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mcap.reader import NonSeekingReader, SeekingReader
-from mcap.records import Message
+from mcap.data_stream import ReadDataStream
+from mcap.records import Chunk, Message
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 
 from ..errors import InputError, require
@@ -316,7 +317,31 @@ def _ordered(stream, topics):
     if summary is None or not summary.chunk_indexes:
         stream.seek(0)
         return NonSeekingReader(stream, validate_crcs=True).iter_messages(topics, log_time_order=True)
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    if all(a.message_end_time <= b.message_start_time for a, b in zip(chunks, chunks[1:])):
+        return _chunk_by_chunk(stream, summary, chunks, topics)
     return reader.iter_messages(topics, log_time_order=True)
+
+
+def _chunk_by_chunk(stream, summary, chunks, topics):
+    """The order of mcap's log_time_order=True for chunks that follow one another in time (as
+    recorders write them): each chunk's messages sorted by log time, ties in file order. mcap
+    orders every message of the file through one heap in Python, a third of a read's time."""
+    wanted = None if topics is None else set(topics)
+    for index in chunks:
+        if wanted is not None and not any(summary.channels[c].topic in wanted for c in index.message_index_offsets):
+            continue
+        stream.seek(index.chunk_start_offset + 1 + 8)
+        chunk = Chunk.read(ReadDataStream(stream))
+        found = []
+        for record in breakup_chunk(chunk, validate_crc=True):
+            if isinstance(record, Message):
+                channel = summary.channels[record.channel_id]
+                if wanted is None or channel.topic in wanted:
+                    schema = summary.schemas.get(channel.schema_id) if channel.schema_id else None
+                    found.append((schema, channel, record))
+        found.sort(key=lambda item: item[2].log_time)   # stable: ties stay in file order
+        yield from found
 
 
 def _parse_channel_schema(channel: Channel):
