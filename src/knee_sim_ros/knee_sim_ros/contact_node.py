@@ -177,6 +177,8 @@ class ContactNode(Node):
                 if self._cycles.empty():
                     self.idle.set()
                 continue
+            if analysis is None:  # stop()
+                return
             if not self._wait_for_damage(analysis.index):
                 return
             try:
@@ -233,9 +235,12 @@ class ContactNode(Node):
         self._publish_resultants(analysis, contact)
 
     def _publish_clouds(self, analysis, contact) -> None:
+        columns = {s.name: element_columns(s.elements, contact[s.name], analysis.index) for s in self.joint.surfaces}
         for i, t_ns in enumerate(analysis.times_ns):
             for surface in self.joint.surfaces:
-                self._publish_elements(surface, contact[surface.name], i, int(t_ns), analysis.index)
+                edges, data = columns[surface.name]
+                self.pub[surface.name]['elements'].publish(
+                    cloud_cdr(surface.name, int(t_ns), ELEMENT_FIELDS, data[edges[i]:edges[i + 1]]))
 
     def _publish_resultants(self, analysis, contact) -> None:
         parent, child = self.config.preset.frames
@@ -246,20 +251,6 @@ class ContactNode(Node):
             self.pose_pub.publish(pose_mm_to_transform_cdr(result.pose, parent, child, int(t_ns)))
             self.frames_out += 1
 
-    def _publish_elements(self, surface, contact, i: int, t_ns: int, cycle: int) -> None:
-        """The elements in contact at frame i: all that wear needs, and what RViz should colour."""
-        e = surface.elements
-        rows = np.flatnonzero(contact.frames.pressure_mpa[i] > 0)
-        velocity = contact.sliding_velocity_mm_s[i, rows] * MM
-        data = np.empty((len(rows), len(ELEMENT_FIELDS)))
-        data[:, 0:3] = e.centres_mm[rows] * MM
-        data[:, 3] = contact.frames.pressure_mpa[i, rows] * MPA
-        data[:, 4] = np.linalg.norm(velocity, axis=1)
-        data[:, 5:8] = velocity
-        data[:, 8] = e.areas_mm2[rows] * MM * MM
-        data[:, 9], data[:, 10] = rows, cycle
-        self.pub[surface.name]['elements'].publish(cloud_cdr(surface.name, t_ns, ELEMENT_FIELDS, data))
-
     def _publish_summary(self, surface, contact, i: int, t_ns: int) -> None:
         publishers = self.pub[surface.name]
         result = contact.results[i]
@@ -269,12 +260,31 @@ class ContactNode(Node):
 
     def stop(self):
         self._stop = True
+        self._cycles.put(None)  # wakes the worker thread now rather than at its next poll
         with self._damage_changed:
             self._damage_changed.notify_all()
         self._worker.join(timeout=5)
         if self._pool is not None and self._own_pool:
             self._pool.close()
         self._pool = None
+
+
+def element_columns(elements, contact, cycle: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cycle's element clouds, all frames at once: (edges (F + 1,), data (entries, fields));
+    frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order,
+    the columns of ELEMENT_FIELDS in SI. All that wear needs, and what RViz should colour."""
+    pressure = contact.frames.pressure_mpa
+    frame, rows = np.nonzero(pressure > 0)
+    velocity = contact.sliding_velocity_mm_s[frame, rows] * MM
+    data = np.empty((len(rows), len(ELEMENT_FIELDS)))
+    data[:, 0:3] = elements.centres_mm[rows] * MM
+    data[:, 3] = pressure[frame, rows] * MPA
+    data[:, 4] = np.linalg.norm(velocity, axis=1)
+    data[:, 5:8] = velocity
+    data[:, 8] = elements.areas_mm2[rows] * MM * MM
+    data[:, 9], data[:, 10] = rows, cycle
+    edges = np.concatenate([[0], np.cumsum(np.bincount(frame, minlength=len(pressure)))])
+    return edges, data
 
 
 def summary_statuses(name: str, result, frame: int) -> list:

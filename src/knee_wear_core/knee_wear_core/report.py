@@ -32,23 +32,33 @@ def write_json(path: Path, data: dict) -> None:
 
 
 def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_curves: dict | None,
-                  pool=None) -> list[Path]:
+                  pool=None, drawing=None) -> list[Path]:
     """summary.json, worn_<surface>.stl, damage/peak-pressure maps and cycle curves as PNG.
 
     pool: a ContactPool whose painter processes draw the pictures side by side while this
-    process writes the rest (they have imported the plotting stack during the run)."""
+    process writes the rest (they have imported the plotting stack during the run).
+    drawing: start_pictures' call for these pictures, begun earlier (then pool is not used)."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    calls = pictures(out, joint, state, cycle_curves)
-    drawings = [pool.submit_call(function, *args) for function, args in calls] if pool is not None else []
+    drawing = drawing or start_pictures(out, joint, state, cycle_curves, pool)
     written = [out / 'summary.json']
     write_json(written[0], summary)
     for surface in joint.surfaces:
         mesh = worn_mesh(surface.pair.casting, surface.elements, state.surfaces[surface.name].damage_mm)
         written.append(export_worn(mesh, out / f'worn_{surface.name}.stl'))
-    if pool is not None:
-        return written + [drawing.result() for drawing in drawings]
-    return written + [function(*args) for function, args in calls]
+    return written + drawing()
+
+
+def start_pictures(out_dir, joint: Joint, state: WearState, cycle_curves: dict | None, pool=None):
+    """Begin drawing the PNGs on the pool's painters; returns the call that waits for their
+    paths (which draws them here when there is no pool). A command can close its graph
+    meanwhile."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    calls = pictures(out, joint, state, cycle_curves)
+    if pool is None:
+        return lambda: [function(*args) for function, args in calls]
+    drawings = [pool.submit_call(function, *args) for function, args in calls]
+    return lambda: [drawing.result() for drawing in drawings]
 
 
 def pictures(out: Path, joint: Joint, state: WearState, cycle_curves: dict | None) -> list[tuple]:

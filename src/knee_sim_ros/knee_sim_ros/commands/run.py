@@ -29,7 +29,7 @@ def run(args) -> int:
     start = time.perf_counter()
     from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
     from knee_wear_core.errors import require
-    from knee_wear_core.report import write_outputs
+    from knee_wear_core.report import start_pictures, write_outputs
 
     from .workers import EarlyPool
     with EarlyPool(args) as early:  # after those imports, before rclpy's: forked, the workers share them
@@ -40,18 +40,21 @@ def run(args) -> int:
         progress = Progress('run', job.config.step_count)
         pool = early.match(job.config)
         graph = Graph(job, pool)
+        drawing = None
         try:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
             require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
             graph.add_replay(args.rate, loops=-(-job.config.step_count // per_pass))
             freeze_heap()
             graph.spin(progress)
+            # the painters draw while the graph shuts down
+            drawing = start_pictures(job.out, graph.wear.joint, graph.wear.state, graph.curves, pool)
         finally:
             progress.close()
             graph.close()
         summary = pipeline.summary(job.config, graph.wear.joint, graph.wear.state, graph.contact.frames_out)
         summary['wall_time_s'] = time.perf_counter() - start
-        written = write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves, pool)
+        written = write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves, pool, drawing)
     for path in written:
         print(path)
     print(job.out / 'outputs.mcap')
