@@ -38,6 +38,10 @@ LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, durability=Durabi
                      reliability=ReliabilityPolicy.RELIABLE)
 STATE_FILE = 'wear_state.npz'
 ELEMENT_FIELDS = ('pressure', 'sliding_velocity_x', 'sliding_velocity_y', 'sliding_velocity_z', 'cycle')
+WARM_UP = 'warm up'
+"""The geometry thread's first job: the worn geometry of the start state, built and not published.
+Its first build finds the vertices' nearest elements and loads the message types (some 70 ms),
+which would otherwise fall in the first step, on which the next cycle waits."""
 RESUME_WAIT_S = 2.0   # a resumed node announces its step again after this long without a cloud
 DAMAGE_FIELDS = ['x', 'y', 'z', 'wear_depth', 'creep', 'damage', 'step']   # docs/streams.md; SI
 
@@ -56,6 +60,7 @@ class WearNode(Node):
         self.last_published = {}           # topic -> bytes of its latest (latched) message
         self._make_publishers()
         self._geometry = queue.Queue()
+        self._geometry.put(WARM_UP)
         self._geometry_thread = threading.Thread(target=self._publish_geometry, name='worn geometry', daemon=True)
         self._geometry_thread.start()
         resumed = self._resume()
@@ -202,13 +207,16 @@ class WearNode(Node):
             job = self._geometry.get()
             if job is None:
                 return
-            state, t_ns = job
+            state, t_ns = (self.state, 0) if job is WARM_UP else job
             try:
                 for surface in self.joint.surfaces:
                     damage = state.surfaces[surface.name].damage_mm
                     mesh = worn_mesh(surface.pair.casting, surface.elements, damage)
-                    self._latch(surface.name, 'mesh', mesh_cdr(mesh.vertices * MM, mesh.faces))
-                    self._latch(surface.name, 'marker', damage_marker(surface, mesh, damage, t_ns))
+                    messages = {'mesh': mesh_cdr(mesh.vertices * MM, mesh.faces),
+                                'marker': damage_marker(surface, mesh, damage, t_ns)}
+                    if job is not WARM_UP:
+                        for kind, data in messages.items():
+                            self._latch(surface.name, kind, data)
             except Exception:  # the context went down (SIGINT) while publishing
                 if not self.context.ok():
                     return
