@@ -8,7 +8,9 @@ processes (contact_workers 2), so the ratio is what the ROS transport adds. The 
 only sets how fast the bag may be read; the graph paces it (knee-sim run waits while two
 cycles are framed and not yet analysed), so the real-time factor is the graph's own speed.
 The JSON also holds a machine reference measured before and after the runs: one contact cycle
-solved in one process (reference_cycle_s_*), so runs on a VM whose speed drifts can be compared.
+solved in one process (reference_cycle_s_*), so runs on a VM whose speed drifts can be compared,
+and the steady-state factor: bag time over wall time of the cycles a run of 2S steps has beyond
+one of S (start-up and pictures cancel out), what a long replay approaches.
 Run:
     .venv/bin/python bench/graph.py [--rate R] [--repeats N]
 """
@@ -28,7 +30,8 @@ from common import best_time_s, emit  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 KNEE_SIM = Path(sys.executable).with_name('knee-sim')
 BAG = REPO / 'bags' / 'dm_simulator_gait'
-COMMON = ['--steps', '10', '--mode', 'progressive', '--set', 'grid_per_compartment=56']
+STEPS = 10
+COMMON = ['--mode', 'progressive', '--set', 'grid_per_compartment=56']
 
 
 def timed(command: list[str]) -> tuple[float, dict]:
@@ -105,17 +108,22 @@ def main() -> None:
     parser.add_argument('--rate', type=float, default=32.0, help='replay rate of knee-sim run (default 32)')
     parser.add_argument('--repeats', type=int, default=3, help='runs of each command (default 3)')
     args = parser.parse_args()
-    sims, runs, equal = [], [], []
+    sims, runs, longs, equal = [], [], [], []
     reference_before = reference_cycle_s()
+    steps = ['--steps', str(STEPS)]
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
-            sim_wall, sim = timed([str(KNEE_SIM), 'simulate', str(BAG), *COMMON, '--out', f'{tmp}/sim{k}'])
-            run_wall, run = timed([str(KNEE_SIM), 'run', str(BAG), *COMMON, '--rate', str(args.rate),
+            sim_wall, sim = timed([str(KNEE_SIM), 'simulate', str(BAG), *COMMON, *steps, '--out', f'{tmp}/sim{k}'])
+            run_wall, run = timed([str(KNEE_SIM), 'run', str(BAG), *COMMON, *steps, '--rate', str(args.rate),
                                    '--out', f'{tmp}/run{k}'])
+            long_wall, _ = timed([str(KNEE_SIM), 'run', str(BAG), *COMMON, '--steps', str(2 * STEPS),
+                                  '--rate', str(args.rate), '--out', f'{tmp}/long{k}'])
             sims.append(sim_wall)
             runs.append(run_wall)
+            longs.append(long_wall)
             equal.append(same_summary(sim, run))
-            print(f'repeat {k + 1}: simulate {sim_wall:.2f} s, run {run_wall:.2f} s, summaries equal: {equal[-1]}')
+            print(f'repeat {k + 1}: simulate {sim_wall:.2f} s, run {run_wall:.2f} s, summaries equal: {equal[-1]}; '
+                  f'run of {2 * STEPS} steps {long_wall:.2f} s')
     from knee_wear_core.bagio import open_bag
     period = float(open_bag(BAG).metadata['cycle_period_s'])
     bag_time = run['steps'] * period  # the analysed cycles the replay had to play
@@ -124,6 +132,10 @@ def main() -> None:
           f'for {bag_time:.2f} s of analysed bag time ({run["steps"]} cycles of {period} s)')
     print(f'real-time factor {bag_time / run_wall:.2f} (target >= 2), transport overhead {run_wall / sim_wall:.2f} '
           f'(target < 1.5), summaries equal to 1e-9: {all(equal)}')
+    extra = statistics.median(longs) - run_wall   # the wall time of STEPS more cycles
+    steady = STEPS * period / extra if extra > 0 else float('nan')
+    print(f'steady state: {STEPS} more cycles take {extra:.2f} s, {steady:.2f} times real time '
+          f'(start-up and pictures cancel out)')
     reference_after = reference_cycle_s()
     print(f'machine reference: one contact cycle in one process takes {reference_before:.3f} s before the runs, '
           f'{reference_after:.3f} s after')
@@ -133,6 +145,7 @@ def main() -> None:
           'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'run_walls_s': runs, 'simulate_walls_s': sims,
           'bag_time_s': bag_time, 'rate': args.rate, 'elements': 5095, 'steps': run['steps'],
           'contact_workers': 2, 'summaries_equal': all(equal), 'embree_two_threads_over_serial': threads,
+          'steady_state_real_time_factor': steady, 'run_2s_walls_s': longs,
           'reference_cycle_s_before': reference_before, 'reference_cycle_s_after': reference_after})
 
 
