@@ -115,6 +115,12 @@ def test_joint_state_reader_follows_changed_names_and_refuses_short_bytes():
     assert names == ('ap_translation',) and list(positions) == [0.002]
     with pytest.raises(InputError):
         read(serialize_message(first)[:30])
+    # a refused sample leaves the names of the last good one: the next good sample reads right
+    assert read(serialize_message(first))[1] == ('flexion', 'axial_force')
+    with pytest.raises(InputError):
+        read(serialize_message(second)[:24])
+    _, names, positions, _ = read(serialize_message(first))
+    assert names == ('flexion', 'axial_force') and positions[0] == 0.5
 
 
 def test_joint_states_read_in_batches_give_what_one_by_one_gives():

@@ -562,3 +562,31 @@ def rosbags_reading(path):
             data.setdefault(connection.topic, []).append(bytes(raw))
             last[connection.topic] = (connection, raw)
         return data, {topic: reader.deserialize(raw, c.msgtype) for topic, (c, raw) in last.items()}
+
+
+def test_a_bad_actuator_sample_in_a_batch_is_refused_alone(monkeypatch):
+    """The contact node reads actuator samples in batches; a truncated one among them is refused
+    with a message, and every good sample around it is taken, in order."""
+    from rclpy.serialization import serialize_message
+    good = [serialize_message(JointState(name=['flexion', 'axial_force'], position=[0.01 * i, float('nan')],
+                                         effort=[float('nan'), 500.0 + i])) for i in range(6)]
+    for i, data in enumerate(good):  # stamps 1..6 ms
+        message = JointState(name=['flexion', 'axial_force'], position=[0.01 * i, float('nan')],
+                             effort=[float('nan'), 500.0 + i])
+        message.header.stamp.nanosec = 1_000_000 * (i + 1)
+        good[i] = serialize_message(message)
+    with ros_context() as (context, executor, nodes):
+        node = add(executor, nodes, ContactNode(context=context, parameter_overrides=parameters(
+            pose_source='actuators', grid_per_compartment=8, contact_workers=0, cycle_period_s=1.0)))
+        errors = []
+        logger = node.get_logger()
+        monkeypatch.setattr(node, 'get_logger', lambda: SimpleNamespace(error=errors.append, info=logger.info,
+                                                                        warning=logger.warning))
+        for data in good[:3] + [good[3][:20]] + good[3:]:
+            node._on_actuators(data)
+        node._read_actuators()
+    assert len(errors) == 1 and errors[0].startswith('actuator sample refused: JointState of 20 bytes'), errors
+    taken = [(t, value) for kind, t, value in node._pending if kind == 'actuators']
+    assert [t for t, _ in taken] == [1_000_000 * (i + 1) for i in range(6)]
+    assert [value['axial_force'] for _, value in taken] == [500.0 + i for i in range(6)]
+    assert node.received[pipeline.ACTUATOR_TOPIC] == 7

@@ -276,7 +276,7 @@ class JointStateReader:
         position = 16 + int(frame_length)           # past the frame_id
         position += -(position - 4) % 4
         names_start = position
-        known = self._names_bytes
+        known, names = self._names_bytes, self._names
         if known is not None and view[names_start:names_start + len(known)] == known:
             position = names_start + len(known)   # the same names as the last sample: skip them
         else:
@@ -284,18 +284,24 @@ class JointStateReader:
             for _ in range(count):
                 position += -(position - 4) % 4
                 position += 4 + self._u32(view, position)
-            self._names = _strings(view, names_start, count)
-            self._names_bytes = bytes(view[names_start:position])
+                if position > len(view):
+                    raise InputError(f'JointState of {len(view)} bytes ends early')
+            try:
+                names = _strings(view, names_start, count)
+            except UnicodeDecodeError:
+                raise InputError('JointState names are not UTF-8') from None
+            known = bytes(view[names_start:position])
         positions, at_p, position = _doubles(view, position)
         velocities, at_v, position = _doubles(view, position)
         efforts, at_e, position = _doubles(view, position)
         if position > len(view):
             raise InputError(f'JointState of {len(view)} bytes ends early')
+        self._names_bytes, self._names = known, names   # a sample refused leaves the last good names
         ends = [(at, at + 8 * len(values)) for at, values in ((at_p, positions), (at_v, velocities), (at_e, efforts))]
         constant = [(0, 4), (12, ends[0][0]), (ends[0][1], ends[1][0]), (ends[1][1], ends[2][0]),
                     (ends[2][1], len(view))]
         self._layout = (len(view), constant, (at_p, len(positions)), (at_e, len(efforts)))
-        return int(sec) * 1_000_000_000 + int(np.uint32(nanosec)), self._names, positions, efforts
+        return int(sec) * 1_000_000_000 + int(np.uint32(nanosec)), names, positions, efforts
 
     def many(self, samples: list) -> list[tuple]:
         """Runs of samples in order: [(stamps_ns (k,) int64, names, positions (k, p), efforts (k, e))].
