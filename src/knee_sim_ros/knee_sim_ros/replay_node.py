@@ -140,22 +140,29 @@ class ReplayNode(Node):
     def _play(self):
         while True:
             with self._lock:
-                message = self._next_due()
-                if message is None:
+                batch = self._next_due()
+                if not batch:
                     break
-            target = self.clock.wall_at(message.log_time_ns)
-            _wait_until(target, self._precise)
+                targets = [self.clock.wall_at(m.log_time_ns) for m in batch]  # not paused: just checked
+            _wait_until(targets[0], self._precise)
             if self.backpressure is not None and not self.backpressure():
-                target = self._hold(message)
-            try:
-                self.publishers_by_topic[message.channel.topic].publish(message.data)
-            except Exception:  # SIGINT shuts the context down before stop() can end this thread
-                if self._stop or not self.context.ok():
-                    break
-                raise
-            self.stats.append(time.time_ns() - target)
-            self.published[message.channel.topic] = self.published.get(message.channel.topic, 0) + 1
+                held = self._hold(batch[0])
+                targets = [held + t - targets[0] for t in targets]  # the batch keeps its spacing
+            if not all(self._publish(message, target) for message, target in zip(batch, targets)):
+                break
         self.finished.set()
+
+    def _publish(self, message, target_ns: int) -> bool:
+        """False once the context is gone (SIGINT shuts it down before stop() can end this thread)."""
+        try:
+            self.publishers_by_topic[message.channel.topic].publish(message.data)
+        except Exception:
+            if self._stop or not self.context.ok():
+                return False
+            raise
+        self.stats.append(time.time_ns() - target_ns)
+        self.published[message.channel.topic] = self.published.get(message.channel.topic, 0) + 1
+        return True
 
     def _hold(self, message) -> int:
         """Wait until the in-process consumer catches up, then go on from this message at its spacing."""
@@ -166,19 +173,25 @@ class ReplayNode(Node):
             self.clock.jump(message.log_time_ns, now)
         return now
 
-    def _next_due(self):
-        """Under the lock: the next message once it is due within SPIN_NS; None at the end."""
+    def _next_due(self) -> list:
+        """Under the lock: the next message once it is due within SPIN_NS; without precise timing,
+        once it is due within COARSE_NS, with every other message due by then (they go out
+        together, a wake-up per millisecond of schedule rather than per message). [] at the end."""
+        lead = SPIN_NS if self._precise else COARSE_NS
         while not self._stop:
             if self.index >= self.end and not self._restart():
-                return None
+                return []
+            now = time.time_ns()
             target = self.clock.wall_at(self.times[self.index])
-            wait_ns = None if target is None else target - time.time_ns()
-            if wait_ns is not None and wait_ns <= SPIN_NS:
-                message = self.messages[self.index]
-                self.index += 1
-                return message
-            self._lock.wait(None if wait_ns is None else (wait_ns - SPIN_NS) / 1e9)
-        return None
+            wait_ns = None if target is None else target - now
+            if wait_ns is not None and wait_ns <= lead:
+                stop = self.index + 1
+                if not self._precise:
+                    stop = max(stop, bisect.bisect_right(self.times, self.clock.bag_now(now + lead), stop, self.end))
+                batch, self.index = self.messages[self.index:stop], stop
+                return batch
+            self._lock.wait(None if wait_ns is None else (wait_ns - lead) / 1e9)
+        return []
 
     def _restart(self) -> bool:
         """Loop: play again from the start offset, right after the previous pass's schedule."""
