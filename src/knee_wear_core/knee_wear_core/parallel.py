@@ -34,7 +34,8 @@ PAINTERS = 2
 """Processes that draw the pictures at the end (submit_call): they import the plotting stack as
 they start, at PAINTER_NICENESS, so its half second of CPU each comes out of the idle time of a
 run rather than out of the workers' first cycle (imported in a worker, it took the interpreter
-lock from the solve: the first cycle took 0.94 s against 0.35 s without it)."""
+lock from the solve: the first step of knee-sim run came 0.62 s after the replay began, against
+0.53 s with painters)."""
 PAINTER_NICENESS = 19
 
 _joints = {}   # in a worker: recipe -> the joint it builds
