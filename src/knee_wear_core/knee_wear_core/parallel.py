@@ -67,8 +67,9 @@ class ContactPool:
             theirs.close()
             self._connections.append(mine)
             self._processes.append(process)
-        self._painters = ProcessPoolExecutor(min(workers, PAINTERS), mp_context=context, initializer=_start_painter)
-        for _ in range(min(workers, PAINTERS)):
+        painters = min(workers, PAINTERS)
+        self._painters = ProcessPoolExecutor(painters, mp_context=context, initializer=_start_painter)
+        for _ in range(painters):
             self._painters.submit(int)  # start them now, to import while the run goes on
         if recipe is not None:
             self.warm(recipe)
@@ -117,9 +118,7 @@ class ContactPool:
                     self._slabs.discard(spec)
             if spec is None:
                 return joint.assemble(cycle, done)
-            for part, results in zip(parts, done):
-                slab.read_rows(spec, shared[1], part, results)
-            return joint.assemble(cycle, done, slab.whole_blocks(spec, shared[1], parts, done))
+            return joint.assemble(cycle, done, slab.read_rows(spec, shared[1], parts, done))
         return finish
 
     def _collect(self, parts: list) -> list:

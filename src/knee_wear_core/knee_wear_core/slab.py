@@ -123,32 +123,22 @@ def write_rows(spec: SlabSpec, rows: range, results: dict[str, list]) -> None:
     mapping.close()
 
 
-def read_rows(spec: SlabSpec, mapping: mmap.mmap, rows: range, results: dict[str, list]) -> None:
-    """Parent side: give back each result the rows the worker wrote (views of the mapping)."""
-    views = spec.views(mapping)
-    for (surface, field), view in views.items():
-        for row, result in zip(rows, results[surface]):
-            if getattr(result, field) is None:
-                setattr(result, field, view[row])
-
-
-def whole_blocks(spec: SlabSpec, mapping: mmap.mmap, parts: list[range], done: list[dict]) -> dict:
-    """surface -> field -> the cycle's (frames, elements, ...) block, for each field that every
-    result holds as its own row of the file (read_rows): stacking those would only copy it."""
-    out = {}
+def read_rows(spec: SlabSpec, mapping: mmap.mmap, parts: list[range], done: list[dict]) -> dict:
+    """Parent side: give back each segment's results the rows the workers wrote (views of the
+    mapping). Returns surface -> field -> the cycle's (frames, elements, ...) block for each field
+    that every result took from the file: stacking those would only copy the block."""
+    whole = {}
     for (surface, field), view in spec.views(mapping).items():
-        rows = [(row, getattr(result, field)) for part, results in zip(parts, done)
-                for row, result in zip(part, results[surface])]
-        if sorted(row for row, _ in rows) == list(range(len(view))) and \
-                all(_is_row(value, view, row) for row, value in rows):
-            out.setdefault(surface, {})[field] = view
-    return out
-
-
-def _is_row(value, view: np.ndarray, row: int) -> bool:
-    """value is the very memory of view[row] (not a copy of it)."""
-    return isinstance(value, np.ndarray) and value.shape == view.shape[1:] and value.dtype == view.dtype and \
-        value.ctypes.data == view.ctypes.data + row * view.strides[0]
+        every = True
+        for rows, results in zip(parts, done):
+            for row, result in zip(rows, results[surface]):
+                if getattr(result, field) is None:
+                    setattr(result, field, view[row])
+                else:
+                    every = False   # the worker kept it (another dtype or shape)
+        if every and sum(len(rows) for rows in parts) == len(view):
+            whole.setdefault(surface, {})[field] = view
+    return whole
 
 
 def release(spec: SlabSpec) -> None:
