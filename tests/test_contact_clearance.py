@@ -44,13 +44,13 @@ def test_the_cycle_casts_fewer_rays_than_elements_per_frame(dm_cycle_results, mo
     import knee_wear_core.raycast as raycast
     pair, results = dm_cycle_results
     counts = []
-    real = raycast.probe_rays
+    real = raycast.recast
 
-    def counted(origins, *args):
-        counts.append(len(origins))
-        return real(origins, *args)
-    monkeypatch.setattr(raycast, 'probe_rays', counted)
-    monkeypatch.setattr(contact, 'probe_rays', counted)
+    def counted(found, rows, *args, **kwargs):
+        counts.append(len(rows))
+        return real(found, rows, *args, **kwargs)
+    monkeypatch.setattr(raycast, 'recast', counted)
+    monkeypatch.setattr(contact, 'recast', counted)
     Joint(WearSurface(pair, 2.2e-7), free=('si', 'vv'), medial_fraction=0.7).run_cycle_with_results(
         dm_gait_cycle(load=True))
     assert counts[0] == len(pair.elements)
@@ -73,7 +73,7 @@ def test_prediction_is_exact_on_a_flat_target():
     origins = elements.centres_mm - pair.reach_mm * elements.normals
     for shift, angles in [([0.4, -0.2, 0.1], [0, 0, 0]), ([1.0, 0.5, -0.2], [2.0, -1.0, 5.0])]:
         pose = _moved(start, shift, angles)
-        guess = predict(last, elements.normals, homogeneous(origins), pose, pair.reach_mm)
+        guess = predict(last, elements.normals.T, homogeneous(origins).T, pose, pair.reach_mm)
         truth = probe(elements.centres_mm, elements.normals, pair.engine, pose, pair.reach_mm)
         both = last.hit & truth.hit
         assert both.sum() > 0.9 * len(elements)
@@ -89,7 +89,7 @@ def test_bound_is_never_below_the_truth_on_the_dm_femur(shift, angles):
     start = dm_gait_cycle(load=False).poses[10]
     last = probe(elements.centres_mm, elements.normals, pair.engine, start, pair.reach_mm)
     pose = _moved(start, shift, angles)
-    guess = predict(last, elements.normals, homogeneous(elements.centres_mm - pair.reach_mm * elements.normals),
+    guess = predict(last, elements.normals.T, homogeneous(elements.centres_mm - pair.reach_mm * elements.normals).T,
                     pose, pair.reach_mm)
     truth = probe(elements.centres_mm, elements.normals, pair.engine, pose, pair.reach_mm)
     bounded = truth.hit & np.isfinite(guess.bound_mm)

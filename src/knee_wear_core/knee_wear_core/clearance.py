@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .raycast import Probe
-from .transforms import dot_rows, into_frame_matrix
+from .transforms import into_frame_matrix
 
 CLEARANCE_MM = 0.25
 """Elements closer than this to contact (by their bound) are cast and form load mode's linear
@@ -35,33 +35,37 @@ class Prediction:
 
     interpenetration_mm: np.ndarray   # against the moved plane of the last hit triangle; -inf: last ray missed
     bound_mm: np.ndarray              # upper bound of the true value; +inf: none, cast the element
+    ray_origins_mm: np.ndarray        # (3, n) each element's ray at the new pose, target frame
+    ray_directions: np.ndarray        # (3, n) (raycast.recast casts these)
 
 
-def predict(last: Probe, normals: np.ndarray, ray_origins_h: np.ndarray, target_pose: np.ndarray,
+def predict(last: Probe, normal_columns: np.ndarray, ray_origin_columns: np.ndarray, target_pose: np.ndarray,
             reach_mm: float, radius_mm: float = SMALLEST_RADIUS_MM) -> Prediction:
     """Interpenetration and its upper bound at target_pose from each element's last ray (mm).
 
     The bound holds where the target bends no tighter than radius_mm: on articular surfaces
     near contact, not necessarily at a component's rim or in a notch (tested on the DM femur).
-    ray_origins_h: each element's ray origin in the casting frame (centre - reach * normal),
-    homogeneous (transforms.homogeneous). A bound of -inf: the last ray missed the target and
-    has barely moved since.
+    normal_columns (3, n): the element normals; ray_origin_columns (4, n): each element's ray
+    origin in the casting frame (centre - reach * normal), homogeneous (transforms.homogeneous),
+    both as columns (contiguous rows are what make this fast; transposed views work too).
+    A bound of -inf: the last ray missed the target and has barely moved since.
     """
-    directions = normals @ target_pose[:3, :3]           # the rays now, in the target frame (unit)
-    origins = ray_origins_h @ into_frame_matrix(target_pose)
-    m = last.target_normals_local                        # NaN where the last ray missed
-    to_point = last.target_points_mm - origins
-    cos = dot_rows(m, directions)
+    d = target_pose[:3, :3].T @ normal_columns              # the rays now, in the target frame (unit)
+    o = into_frame_matrix(target_pose).T @ ray_origin_columns
+    m = last.target_normals_local                           # NaN where the last ray missed
+    to_point = last.target_points_mm - o
+    cos = m[0] * d[0] + m[1] * d[1] + m[2] * d[2]
     facing = cos < -GRAZING
-    along_ray = dot_rows(to_point, directions)
-    along = dot_rows(m, to_point) / np.where(facing, cos, -1.0)
+    along_ray = to_point[0] * d[0] + to_point[1] * d[1] + to_point[2] * d[2]
+    along = (m[0] * to_point[0] + m[1] * to_point[1] + m[2] * to_point[2]) / np.where(facing, cos, -1.0)
     # the slip: from the ray's foot on the moved plane to the old hit point, squared
-    slip2 = np.maximum(dot_rows(to_point, to_point) - 2 * along * along_ray + along * along, 0.0)
+    slip2 = np.maximum(to_point[0] * to_point[0] + to_point[1] * to_point[1] + to_point[2] * to_point[2]
+                       - 2 * along * along_ray + along * along, 0.0)
     planar = np.where(facing, reach_mm - along, -np.inf)
     bound = np.where(facing & (slip2 <= SLIP_LIMIT_MM ** 2), planar + slip2 / (2 * radius_mm) / np.abs(cos), np.inf)
     miss = np.flatnonzero(last.target_face < 0)
     if len(miss):
-        moved = np.linalg.norm(origins[miss] - last.ray_origins_mm[miss], axis=1) + \
-            2 * reach_mm * np.linalg.norm(directions[miss] - last.ray_directions[miss], axis=1)
+        moved = np.linalg.norm(o[:, miss] - last.ray_origins_mm[:, miss], axis=0) + \
+            2 * reach_mm * np.linalg.norm(d[:, miss] - last.ray_directions[:, miss], axis=0)
         bound[miss] = np.where(moved <= MISS_SHIFT_MM, -np.inf, np.inf)
-    return Prediction(planar, bound)
+    return Prediction(planar, bound, o, d)

@@ -14,7 +14,7 @@ from .errors import InputError, require
 from .geometry import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
-from .raycast import ENGINES, Probe, make_engine, probe, probe_rays
+from .raycast import ENGINES, Probe, make_engine, probe, recast
 from .transforms import axis_angle_matrix, homogeneous
 
 FREE_DOFS = ('si', 'vv', 'ml')
@@ -159,7 +159,7 @@ class ContactPair:
         summary = _summarise_rows(e, p, loaded)
         compartments = {name: _summarise_rows(e, p, loaded[e.compartment_masks[code][loaded]])
                         for code, name in COMPARTMENT_NAMES.items() if code in e.compartment_masks}
-        return FrameResult(pose, p, found.interpenetration_mm, found.target_face, found.target_points_mm,
+        return FrameResult(pose, p, found.interpenetration_mm, found.target_face, found.target_points_mm.T,
                            summary, compartments,
                            int(saturated(self.law, found.interpenetration_mm, h, delta).sum()), iterations,
                            load_axis=self.load_axis)
@@ -227,7 +227,8 @@ class _LoadSolver:
     def _compute_static(pair, free, medial_fraction) -> dict:
         e, axis = pair.elements, pair.load_axis
         out = {'axis': axis, 'centre': e.centres_mm.T @ e.areas_mm2 / e.areas_mm2.sum(),
-               'ray_origins': homogeneous(e.centres_mm - pair.reach_mm * e.normals), 'medial_mask': e.compartment == 1,
+               'ray_origin_columns': np.ascontiguousarray(homogeneous(e.centres_mm - pair.reach_mm * e.normals).T),
+               'normal_columns': np.ascontiguousarray(e.normals.T), 'medial_mask': e.compartment == 1,
                'compartments': [e.compartment == code for code in np.unique(e.compartment)],
                'axial_weight': e.areas_mm2 * (e.normals @ axis), 'ml_weight': None}
         medial = pair.casting.medial_direction
@@ -301,13 +302,13 @@ class _LoadSolver:
             r = p @ self.weights[rows] - self.targets
             if np.all(np.abs(r) <= tolerance * self.scale()):
                 return self._finish(q, found, rows, p, iteration)
-            jac = self.jacobian(found.target_normals_local[rows] @ pose[:3, :3].T, found.hit[rows], rows)
+            jac = self.jacobian((pose[:3, :3] @ found.target_normals_local[:, rows]).T, found.hit[rows], rows)
             q = q + self._trust(self._linear_step(d0, jac, h, delta, rows))
         raise InputError(f'load mode did not balance {self.force:.6g} N within {max_iterations} iterations '
                          f'(residuals {r.tolist()}); the free DOFs {self.free} cannot carry this load at this pose')
 
     def _predict(self, pose, last):
-        return predict(last, self.pair.elements.normals, self.ray_origins, pose, self.pair.reach_mm)
+        return predict(last, self.normal_columns, self.ray_origin_columns, pose, self.pair.reach_mm)
 
     def _finish(self, q, found, rows, p_rows, iteration) -> FrameResult:
         """The frame's result over all elements: the uncast ones carry no pressure, by their bound."""
@@ -326,9 +327,11 @@ class _LoadSolver:
         """
         pair, e = self.pair, self.pair.elements
         if found is not None:
-            clear = self._predict(pose, found).bound_mm - e.damage_mm  # target damage only adds clearance
+            prediction = self._predict(pose, found)
+            clear = prediction.bound_mm - e.damage_mm  # target damage only adds clearance
             cast = np.flatnonzero(clear > self._threshold(clear, self.compartments))
-            found.update(cast, probe_rays(self.ray_origins[cast], e.normals[cast], pair.engine, pose, pair.reach_mm))
+            recast(found, cast, prediction.ray_origins_mm[:, cast], prediction.ray_directions[:, cast], pair.engine,
+                   pair.reach_mm)
             near = self._near(found, cast)
             if len(near):
                 return found, near

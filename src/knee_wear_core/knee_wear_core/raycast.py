@@ -26,9 +26,15 @@ class RayEngine:
         self.mesh = mesh
         self._v0 = mesh.triangles[:, 0, :].copy()
         self._normals = mesh.face_normals.copy()
+        self.normal_columns = np.ascontiguousarray(self._normals.T)     # (3, faces)
+        self.plane_offsets = dot_rows(self._v0, self._normals)          # each triangle's plane: n . x = offset
 
     def first_face(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
         raise NotImplementedError
+
+    def first_face_columns(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """first_face of rays given as columns, (3, k) each."""
+        return self.first_face(np.ascontiguousarray(origins.T), np.ascontiguousarray(directions.T))
 
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(face index or -1, distance along the direction) of each ray's first hit."""
@@ -70,6 +76,16 @@ class EmbreeEngine(RayEngine):
         return self._scene.run((origins - self._shift).astype(np.float32),
                                directions.astype(np.float32)).astype(np.int64)
 
+    def first_face_columns(self, origins, directions):
+        """Embree's float32 rows are written straight from the columns, one pass each."""
+        k = origins.shape[1]
+        if k == 0:
+            return np.zeros(0, dtype=np.int32)
+        rows_origins, rows_directions = np.empty((k, 3), np.float32), np.empty((k, 3), np.float32)
+        np.subtract(origins, self._shift[:, None], out=rows_origins.T, casting='unsafe')
+        rows_directions.T[...] = directions
+        return self._scene.run(rows_origins, rows_directions)
+
 
 class TrimeshRayEngine(RayEngine):
     """trimesh's pure numpy ray-triangle engine: the slow baseline the benchmarks compare with."""
@@ -106,14 +122,18 @@ def first_hits(mesh: trimesh.Trimesh, origins, directions) -> tuple[np.ndarray, 
 @dataclass
 class Probe:
     """What one ray per element found on the posed target. Points, normals and rays are in the
-    target's own frame, which is where a later pose's prediction needs them (clearance.py)."""
+    target's own frame, which is where a later pose's prediction needs them (clearance.py).
+
+    Vectors are stored as columns, (3, n): each coordinate of all elements is one contiguous
+    row, so the prediction over every element, run before each cast, works on whole rows.
+    """
 
     interpenetration_mm: np.ndarray   # (n,) > 0 overlap, < 0 gap, -inf no target along the normal
     target_face: np.ndarray           # (n,) hit triangle of the target, -1 where none
-    target_points_mm: np.ndarray      # (n, 3) hit point, NaN where none
-    target_normals_local: np.ndarray  # (n, 3) normal of the hit triangle, NaN where none
-    ray_origins_mm: np.ndarray        # (n, 3) where each ray started
-    ray_directions: np.ndarray        # (n, 3) and its direction
+    target_points_mm: np.ndarray      # (3, n) hit point, NaN where none
+    target_normals_local: np.ndarray  # (3, n) normal of the hit triangle, NaN where none
+    ray_origins_mm: np.ndarray        # (3, n) where each ray started (kept up to date where it missed)
+    ray_directions: np.ndarray        # (3, n) and its direction (likewise)
 
     @property
     def hit(self) -> np.ndarray:
@@ -121,11 +141,6 @@ class Probe:
 
     def copy(self) -> 'Probe':
         return Probe(*(getattr(self, name).copy() for name in PROBE_FIELDS))
-
-    def update(self, rows: np.ndarray, part: 'Probe') -> None:
-        """Take the given rows from `part` (a probe of just those elements), in place."""
-        for name in PROBE_FIELDS:
-            getattr(self, name)[rows] = getattr(part, name)
 
 
 PROBE_FIELDS = ('interpenetration_mm', 'target_face', 'target_points_mm', 'target_normals_local', 'ray_origins_mm',
@@ -139,27 +154,47 @@ def probe(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target
     target_pose is the target frame in the casting frame. A hit on the back of the target
     (target normal along the element normal) is not a contact and counts as a miss.
     """
-    return probe_rays(homogeneous(centres_mm - reach_mm * normals), normals, engine, target_pose, reach_mm)
-
-
-def probe_rays(ray_origins_h: np.ndarray, normals: np.ndarray, engine: RayEngine, target_pose: np.ndarray,
-               reach_mm: float) -> Probe:
-    """probe() of rays given by their origins (casting frame, homogeneous: load mode keeps them)."""
-    directions = normals @ target_pose[:3, :3]
-    origins = ray_origins_h @ into_frame_matrix(target_pose)
-    face = engine.first_face(origins, directions)
-    hit = np.flatnonzero(face >= 0)
-    m = engine._normals[face[hit]]
-    hit_directions = directions[hit]
-    cos = dot_rows(m, hit_directions)
-    front = cos < 0
-    hit, m, cos, hit_directions = hit[front], m[front], cos[front], hit_directions[front]
-    hit_origins = origins[hit]
-    t = engine.hit_distance(face[hit], hit_origins, cos)
+    rotation = target_pose[:3, :3]
+    directions = rotation.T @ normals.T
+    origins = into_frame_matrix(target_pose).T @ homogeneous(centres_mm - reach_mm * normals).T
     n = len(normals)
-    d, faces = np.full(n, -np.inf), np.full(n, -1, dtype=np.int64)
-    d[hit], faces[hit] = reach_mm - t, face[hit]
-    points, target_normals = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
-    points[hit] = hit_origins + t[:, None] * hit_directions
-    target_normals[hit] = m
-    return Probe(d, faces, points, target_normals, origins, directions)
+    found = Probe(np.full(n, -np.inf), np.full(n, -1, dtype=np.int64), np.full((3, n), np.nan),
+                  np.full((3, n), np.nan), origins, directions)
+    recast(found, np.arange(n), origins, directions, engine, reach_mm, fresh=True)
+    return found
+
+
+def recast(found: Probe, rows: np.ndarray, origins: np.ndarray, directions: np.ndarray, engine: RayEngine,
+           reach_mm: float, fresh: bool = False) -> None:
+    """Cast the rays of elements `rows` again and write what they find into `found`, in place.
+
+    origins, directions: (3, len(rows)), those elements' rays at the new pose in the target
+    frame (clearance.predict has them). fresh: `found` holds no earlier ray for these rows yet
+    (misses then need no writing: its arrays start as misses).
+    """
+    face = engine.first_face_columns(origins, directions)
+    hit = np.flatnonzero(face >= 0)
+    faces = face[hit]
+    m = engine.normal_columns[:, faces]
+    ray = directions[:, hit]
+    cos = m[0] * ray[0] + m[1] * ray[1] + m[2] * ray[2]
+    front = cos < 0
+    if not front.all():
+        hit, faces, m, ray, cos = hit[front], faces[front], m[:, front], ray[:, front], cos[front]
+    start = origins[:, hit]
+    t = (engine.plane_offsets[faces] - (start[0] * m[0] + start[1] * m[1] + start[2] * m[2])) / cos
+    if not fresh and len(hit) < len(rows):
+        missed = np.ones(len(rows), bool)
+        missed[hit] = False
+        lost = rows[missed]
+        found.interpenetration_mm[lost] = -np.inf
+        found.target_face[lost] = -1
+        found.target_points_mm[:, lost] = np.nan
+        found.target_normals_local[:, lost] = np.nan
+        found.ray_origins_mm[:, lost] = origins[:, missed]   # what the prediction of a miss starts from
+        found.ray_directions[:, lost] = directions[:, missed]
+    kept = rows[hit]
+    found.interpenetration_mm[kept] = reach_mm - t
+    found.target_face[kept] = faces
+    found.target_points_mm[:, kept] = start + t * ray
+    found.target_normals_local[:, kept] = m
