@@ -47,8 +47,10 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
     cycle = first_cycle(config, recorded)
     damage = {s.name: (np.linspace(0, 0.05, len(s.elements)), np.full(len(s.elements), 0.01)) for s in joint.surfaces}
     joint.set_damage(damage)  # the workers must solve on the caller's damage, not their own
-    here = pipeline.contact_cycle(joint, cycle)
-    there = pipeline.contact_cycle(joint, cycle, pool)
+    mine, theirs = joint.copy(), joint.copy()
+    # twice each: the second cycle's segments begin where the first cycle's solved (Joint.segment_starts)
+    here = [pipeline.contact_cycle(mine, cycle) for _ in range(2)][-1]
+    there = [pipeline.contact_cycle(theirs, cycle, pool) for _ in range(2)][-1]
     assert set(here) == set(there) == {s.name for s in joint.surfaces}
     for name in here:
         for mine, theirs in zip(here[name].results, there[name].results):
@@ -76,9 +78,9 @@ def test_without_room_for_the_shared_file_the_results_travel_pickled_and_agree(p
     config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
     joint = pipeline.build_joint(config)
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
-    shared = pipeline.contact_cycle(joint, cycle, pool)
+    shared = pipeline.contact_cycle(joint.copy(), cycle, pool)
     monkeypatch.setattr(slab, 'create', lambda frames, elements: None)  # what a full tmpfs gives
-    pickled = pipeline.contact_cycle(joint, cycle, pool)
+    pickled = pipeline.contact_cycle(joint.copy(), cycle, pool)
     for mine, theirs in zip(shared[joint.primary.name].results, pickled[joint.primary.name].results):
         for field in slab.PER_ELEMENT:
             assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
@@ -135,6 +137,47 @@ def test_a_worker_killed_mid_cycle_is_named_and_close_does_not_wait_for_it():
     assert time.monotonic() - start < 10
     assert not any(p.is_alive() for p in pool._processes)
     assert not leftover_files()
+
+
+def test_more_workers_than_segments_solve_each_segment_once():
+    """The workers claim segments from a shared counter: those left without one report so, and
+    every segment is solved by exactly one, giving what the calling process gives."""
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 8})
+    joint = pipeline.build_joint(config)
+    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    name, mine, theirs = joint.primary.name, joint.copy(), joint.copy()
+    pool = ContactPool(len(segments(len(cycle))) + 1, joint.recipe)
+    try:
+        for _ in range(2):  # the counter starts again with each cycle
+            there, _ = pool.run_cycle(theirs, cycle)
+            here, _ = mine.run_cycle_with_results(cycle)
+            assert np.array_equal(here[name].pressure_mpa, there[name].pressure_mpa)
+            assert np.array_equal(mine.last_free_dofs, theirs.last_free_dofs)
+    finally:
+        pool.close()
+
+
+def test_a_segment_begins_where_the_last_cycle_solved_that_frame():
+    """Joint.segment_starts: the second cycle's segments start from the first cycle's solution at
+    their first frame, so those frames need no more re-casts than the frames around them; a copy
+    of the joint starts afresh, and a cycle of another length ignores the last one's."""
+    config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
+    joint = pipeline.build_joint(config)
+    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    assert joint.segment_starts(cycle) == {}
+    _, first = joint.run_cycle_with_results(cycle)
+    starts = joint.segment_starts(cycle)
+    solved = first[joint.primary.name]
+    assert sorted(starts) == [part.start for part in segments(len(cycle))]
+    assert all(np.array_equal(starts[i], solved[i].free_dofs) for i in starts)
+    _, second = joint.run_cycle_with_results(cycle)
+    casts = lambda results: sum(results[joint.primary.name][i].iterations for i in starts)  # noqa: E731
+    assert casts(second) < casts(first)
+    assert joint.copy().segment_starts(cycle) == {}
+    from dataclasses import replace
+    shorter = replace(cycle, times_s=cycle.times_s[:50], poses=cycle.poses[:50],
+                      axial_force_n=cycle.axial_force_n[:50])
+    assert joint.segment_starts(shorter) == {}
 
 
 def test_segments_cover_the_cycle_once_in_order():

@@ -28,7 +28,7 @@ from .wear import check_wear_factor
 SEGMENTS = 4
 """A cycle's frames are solved in this many runs of consecutive frames, each starting afresh, so
 that worker processes can solve them side by side (knee_wear_core.parallel). The number is fixed:
-results never depend on how many processes there are."""
+results never depend on how many processes there are, nor on which solves which segment."""
 
 
 def segments(frames: int, count: int = SEGMENTS) -> list[range]:
@@ -100,6 +100,9 @@ class Joint:
         self.surfaces = [primary] if secondary is None else [primary, secondary]
         self.recipe = None
         """What builds this joint again in another process (pipeline.build_joint sets its config)."""
+        self.last_free_dofs = None
+        """Load mode: the free DOFs solved at each frame of the last cycle assembled, (F, free),
+        where the next cycle's segments begin (segment_starts)."""
         names = [s.name for s in self.surfaces]
         require(len(set(names)) == len(names), f'wearing surfaces need distinct names, got {names}')
         if secondary is not None:
@@ -111,6 +114,7 @@ class Joint:
         replaces the elements and layers of its own pairs and never changes arrays in place, so
         the two share everything that does not change."""
         new = copy.copy(self)
+        new.last_free_dofs = None  # a copy starts as a fresh joint does
         new.surfaces = [replace(s, pair=copy.copy(s.pair)) for s in self.surfaces]
         new.primary = new.surfaces[0]
         new.secondary = new.surfaces[1] if self.secondary is not None else None
@@ -135,26 +139,44 @@ class Joint:
 
     def run_cycle_with_results(self, cycle: Cycle) -> tuple[dict[str, SurfaceFrames], dict[str, list[FrameResult]]]:
         """run_cycle, also keeping each frame's FrameResult (resultants, solved pose) per surface."""
-        parts = [self.run_frames(cycle, part) for part in segments(len(cycle))]
+        starts = self.segment_starts(cycle)
+        parts = [self.run_frames(cycle, part, starts.get(part.start)) for part in segments(len(cycle))]
         return self.assemble(cycle, parts)
+
+    def segment_starts(self, cycle: Cycle) -> dict:
+        """First frame of a segment -> the free DOFs to begin it from: the last cycle's at that
+        frame, if it had as many frames. A segment starts afresh, with no frame before it to
+        carry on from; the same phase of the last cycle is close (the gait repeats, the geometry
+        wears by microns a cycle), so its first frame solves in about as few re-casts as any
+        other, instead of up to three times as many (from the nominal pose in swing). Results
+        so depend on the cycles solved before, the same way in every process."""
+        last = self.last_free_dofs
+        if not cycle.load_mode or last is None or len(last) != len(cycle):
+            return {}
+        return {part.start: last[part.start] for part in segments(len(cycle))}
 
     def assemble(self, cycle: Cycle, parts: list[dict[str, list[FrameResult]]], stacked: dict | None = None):
         """(SurfaceFrames, FrameResults) per surface from the segments' results, in frame order.
 
         stacked: surface -> field -> the whole cycle's array of that field (SurfaceFrames.from_results)."""
         results = {s.name: [r for part in parts for r in part[s.name]] for s in self.surfaces}
+        primary = results[self.primary.name]
+        self.last_free_dofs = np.array([r.free_dofs for r in primary]) if cycle.load_mode and primary and \
+            all(r.free_dofs is not None for r in primary) else None
         frames = {name: SurfaceFrames.from_results(name, cycle.times_s, frame_results, cycle.period_s,
                                                    (stacked or {}).get(name))
                   for name, frame_results in results.items()}
         return frames, results
 
-    def run_frames(self, cycle: Cycle, frames: range) -> dict[str, list[FrameResult]]:
-        """Contact at the given consecutive frames; load mode carries each frame's solution to the next."""
+    def run_frames(self, cycle: Cycle, frames: range, start=None) -> dict[str, list[FrameResult]]:
+        """Contact at the given consecutive frames; load mode carries each frame's solution to the
+        next. start: load mode's free DOFs to begin the first frame from (segment_starts)."""
         results = {s.name: [] for s in self.surfaces}
         rays = None
         for i in frames:
             solved = results[self.primary.name]
-            current = self._primary_frame(cycle, i, self._start(cycle, i, solved), rays)
+            guess = self._start(cycle, i, solved) if solved else start
+            current = self._primary_frame(cycle, i, guess, rays)
             rays, current.rays = current.rays, None  # the next frame starts from them; results keep no copy
             solved.append(current)
             if self.secondary is not None:

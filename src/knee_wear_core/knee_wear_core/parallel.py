@@ -4,10 +4,13 @@ One Python process runs its Python on one core at a time, and most of a contact 
 numpy calls on a few thousand elements that hold the interpreter lock, so threads would queue
 behind the node's own work (the 1 kHz streams, the executor); processes do not. A worker
 builds the joint again from the recipe it was built from (Joint.recipe, a PipelineConfig), once,
-then takes a cycle and its segments and returns each segment's FrameResults. The damage goes in
-and the per-element arrays come back through a file both sides map (knee_wear_core.slab), not
-pickled through the pipe. The segments are the same however many workers there are
-(knee_wear_core.joint.SEGMENTS), so the results are too, bit for bit.
+then takes a cycle and solves its segments, returning each one's FrameResults. Each worker
+claims the next unsolved segment from a counter they share as it finishes one, so a worker the
+machine slows (a busy parent, a noisy neighbour) solves fewer, and none waits while segments are
+left. The damage goes in and the per-element arrays come back through a file both sides map
+(knee_wear_core.slab), not pickled through the pipe. The segments are the same however many
+workers there are and whichever solves them (knee_wear_core.joint.SEGMENTS), so the results are
+too, bit for bit.
 
 Workers are forked when the parent has no thread but its main one (on Linux): a command makes
 its pool once it has imported the engines and before it starts rclpy, so the workers begin with
@@ -44,11 +47,12 @@ _joints = {}   # in a worker: recipe -> the joint it builds
 class ContactPool:
     """Worker processes solving contact segments of joints built by pipeline.build_joint.
 
-    Each worker has a pipe of its own: the calling thread writes a cycle's segments straight
-    into it and reads the results straight out of it. (Through a ProcessPoolExecutor, a segment
-    passed two of the parent's threads each way; in knee-sim run, with the streams and the
-    executor busy in the parent, that took 20 ms a cycle before a worker began.) One cycle is in
-    flight at a time: submit_cycle again only once the last one is finished."""
+    Each worker has a pipe of its own: the calling thread writes a cycle straight into it and
+    reads the results straight out of it. (Through a ProcessPoolExecutor, a segment passed two
+    of the parent's threads each way; in knee-sim run, with the streams and the executor busy
+    in the parent, that took 20 ms a cycle before a worker began.) The workers share a counter
+    of the cycle's segments claimed, so they need no word from the parent between segments.
+    One cycle is in flight at a time: submit_cycle again only once the last one is finished."""
 
     def __init__(self, workers: int, recipe=None):
         """recipe: the config of the joint to build in every worker as it starts; without it the
@@ -58,11 +62,13 @@ class ContactPool:
         context = multiprocessing.get_context(start_method())
         self._warmed = False
         self._slabs = set()      # the files of cycles being solved
-        self._pending = {}       # connection -> segments sent to it whose results are not read yet
+        self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
+        self._claims = context.Value('i', 0)   # the segments of the cycle in flight claimed so far
         self._connections, self._processes = [], []
         for index in range(workers):
             mine, theirs = context.Pipe()
-            process = context.Process(target=_serve, args=(theirs, index), name=f'contact worker {index}', daemon=True)
+            process = context.Process(target=_serve, args=(theirs, index, self._claims), name=f'contact worker {index}',
+                                      daemon=True)
             process.start()
             theirs.close()
             self._connections.append(mine)
@@ -86,9 +92,7 @@ class ContactPool:
         return self.submit_cycle(joint, cycle)()
 
     def submit_cycle(self, joint, cycle):
-        """Start run_cycle; returns the call that waits for it (the caller may work meanwhile).
-
-        Worker k solves segments k, k + workers, ... in turn (the segments are of a size)."""
+        """Start run_cycle; returns the call that waits for it (the caller may work meanwhile)."""
         from . import slab
         from .joint import segments
         require(joint.recipe is not None, 'a contact pool solves only joints made by pipeline.build_joint')
@@ -103,11 +107,12 @@ class ContactPool:
             self._slabs.add(spec)
             slab.write_damage(spec, shared[1], damage)
             damage = None  # the workers read it from the file
-        for index, connection in enumerate(self._connections):
-            mine = parts[index::self.workers]
-            if mine:
-                self._pending[connection] = list(mine)
-                connection.send(('segments', joint.recipe, cycle, mine, damage, spec))
+        starts = joint.segment_starts(cycle)
+        with self._claims.get_lock():   # no worker is claiming: every one reported the last cycle done
+            self._claims.value = 0
+        for connection in self._connections:
+            self._pending[connection] = True
+            connection.send(('cycle', joint.recipe, cycle, parts, starts, damage, spec))
 
         def finish():
             try:
@@ -122,23 +127,26 @@ class ContactPool:
         return finish
 
     def _collect(self, parts: list) -> list:
-        """Every segment's results, in segment order; a worker's error is raised here."""
+        """Every segment's results, in segment order; a worker's error is raised here.
+
+        Waits until every worker has claimed past the last segment, so none is still claiming
+        when the next cycle resets the counter."""
         from multiprocessing.connection import wait
         found, failure = {}, None
         while any(self._pending.values()):
             for connection in wait([c for c, left in self._pending.items() if left]):
                 try:
-                    kind, part, payload = connection.recv()
+                    kind, part, payload, last = connection.recv()
                 except (EOFError, OSError):  # the worker is gone
                     index = self._connections.index(connection)
-                    self._pending[connection] = []
+                    self._pending[connection] = False
                     failure = failure or RuntimeError(
                         f'contact worker {index} ended unexpectedly (exit code {self._processes[index].exitcode})')
                     continue
-                self._pending[connection].remove(part)
+                self._pending[connection] = not last
                 if kind == 'error':
                     failure = failure or payload
-                else:
+                elif kind == 'done':
                     found[part] = payload
         if failure is not None:
             raise failure
@@ -181,12 +189,13 @@ def start_method() -> str:
     return 'fork' if alone and 'fork' in multiprocessing.get_all_start_methods() else 'spawn'
 
 
-def _serve(connection, index: int) -> None:
-    """A worker: build joints on ('warm', recipe), solve ('segments', ...) one segment at a time,
-    sending each one's results back as it is done, until ('stop', None) or the pipe closes."""
+def _serve(connection, index: int, claims) -> None:
+    """A worker: build joints on ('warm', recipe); on ('cycle', ...) claim and solve segments
+    one at a time, sending each one's results back as it is done (with whether it was this
+    worker's last), until ('stop', None) or the pipe closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     os.nice(NICENESS)
-    from . import pipeline, studies  # noqa: F401  (the engines' imports are most of a cold start)
+    from . import pipeline, slab, studies  # noqa: F401  (the engines' imports are most of a cold start)
     while True:
         try:
             kind, *message = connection.recv()
@@ -198,12 +207,30 @@ def _serve(connection, index: int) -> None:
             if message[0] is not None:
                 _joint_for(message[0])
             continue
-        recipe, cycle, parts, damage, spec = message
-        for part in parts:
+        recipe, cycle, parts, starts, damage, spec = message
+        claimed, loaded = _claim(claims), False
+        if claimed >= len(parts):
+            connection.send(('none', None, None, True))
+        while claimed < len(parts):
+            part = parts[claimed]
             try:
-                connection.send(('done', part, _run_segment(recipe, cycle, part, damage, spec)))
+                joint = _joint_for(recipe)
+                if not loaded:  # the cycle's damage, once, however many segments this worker solves
+                    joint.set_damage(damage if damage is not None else slab.read_damage(spec))
+                    loaded = True
+                reply = ('done', part, _run_segment(joint, cycle, part, starts.get(part.start), spec))
             except Exception as error:  # the parent raises it; a worker keeps serving
-                connection.send(('error', part, _picklable(error)))
+                reply = ('error', part, _picklable(error))
+            claimed = _claim(claims)  # before replying: the last reply means this worker claims no more
+            connection.send((*reply, claimed >= len(parts)))
+
+
+def _claim(claims) -> int:
+    """The index of the next segment nobody has claimed (past the last: none is left)."""
+    with claims.get_lock():
+        index = claims.value
+        claims.value = index + 1
+    return index
 
 
 def _picklable(error: Exception) -> Exception:
@@ -230,12 +257,10 @@ def _joint_for(recipe):
     return _joints[recipe]
 
 
-def _run_segment(recipe, cycle, part: range, damage: dict | None, spec=None):
-    """damage: per surface (wear_depth_mm, creep_mm); None: in the shared file (slab.write_damage)."""
+def _run_segment(joint, cycle, part: range, start, spec=None):
+    """start: the free DOFs to begin from (Joint.segment_starts); spec: the cycle's shared file."""
     from . import slab
-    joint = _joint_for(recipe)
-    joint.set_damage(damage if damage is not None else slab.read_damage(spec))
-    results = joint.run_frames(cycle, part)
+    results = joint.run_frames(cycle, part, start)
     if spec is not None:
         slab.write_rows(spec, part, results)  # the per-element arrays go back through the file
     return results
