@@ -67,7 +67,7 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
         assert [r.summary.total_force_n for r in here[name].results] == \
             [r.summary.total_force_n for r in there[name].results]
     assert here[joint.primary.name].frames.pressure_mpa.max() > 0
-    assert not leftover_files()
+    assert len(leftover_files()) == 1  # the next cycle's file, made ahead (ContactPool._make_spare)
 
 
 def leftover_files():
@@ -80,7 +80,11 @@ def test_without_room_for_the_shared_file_the_results_travel_pickled_and_agree(p
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
     shared = pipeline.contact_cycle(joint.copy(), cycle, pool)
     monkeypatch.setattr(slab, 'create', lambda frames, elements: None)  # what a full tmpfs gives
+    pipeline.contact_cycle(joint.copy(), cycle, pool)  # on the file made ahead; the next has none
     pickled = pipeline.contact_cycle(joint.copy(), cycle, pool)
+    assert pickled[joint.primary.name].frames.pressure_mpa.flags.owndata   # stacked from pickled rows
+    assert not shared[joint.primary.name].frames.pressure_mpa.flags.owndata
+    assert not leftover_files()
     for mine, theirs in zip(shared[joint.primary.name].results, pickled[joint.primary.name].results):
         for field in slab.PER_ELEMENT:
             assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
@@ -92,7 +96,7 @@ def test_a_cycle_begun_and_never_finished_leaves_no_file():
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
     pool = ContactPool(1, joint.recipe)
     pool.submit_cycle(joint, cycle)  # never finished: the command was stopped
-    assert leftover_files()
+    assert len(leftover_files()) == 2  # its file and the next cycle's, made ahead
     pool.close()
     assert not leftover_files()
 

@@ -62,6 +62,7 @@ class ContactPool:
         context = multiprocessing.get_context(start_method())
         self._warmed = False
         self._slabs = set()      # the files of cycles being solved
+        self._spare = None       # (layout key, slab.create's result) made ahead for the next cycle
         self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
         self._claims = context.Value('i', 0)   # the segments of the cycle in flight claimed so far
         self._connections, self._processes = [], []
@@ -101,7 +102,8 @@ class ContactPool:
             self.warm(joint.recipe)
         damage = {s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in joint.surfaces}
         parts = segments(len(cycle))
-        shared = slab.create(len(cycle), {s.name: len(s.elements) for s in joint.surfaces})
+        key = (len(cycle), tuple((s.name, len(s.elements)) for s in joint.surfaces))
+        shared = self._take_spare(key)
         spec = shared[0] if shared is not None else None
         if spec is not None:
             self._slabs.add(spec)
@@ -113,6 +115,7 @@ class ContactPool:
         for connection in self._connections:
             self._pending[connection] = True
             connection.send(('cycle', joint.recipe, cycle, parts, starts, damage, spec))
+        self._make_spare(key)  # while the workers solve: reserving the file zeroes 25 MB
 
         def finish():
             try:
@@ -125,6 +128,20 @@ class ContactPool:
                 return joint.assemble(cycle, done)
             return joint.assemble(cycle, done, slab.read_rows(spec, shared[1], parts, done))
         return finish
+
+    def _take_spare(self, key):
+        """The file made ahead for a cycle of this layout, or a new one (slab.create)."""
+        from . import slab
+        spare, self._spare = self._spare, None
+        if spare is not None and spare[0] == key:
+            return spare[1]
+        if spare is not None and spare[1] is not None:
+            slab.release(spare[1][0])
+        return slab.create(key[0], dict(key[1]))
+
+    def _make_spare(self, key) -> None:
+        from . import slab
+        self._spare = (key, slab.create(key[0], dict(key[1])))
 
     def _collect(self, parts: list) -> list:
         """Every segment's results, in segment order; a worker's error is raised here.
@@ -162,6 +179,10 @@ class ContactPool:
         from . import slab
         for spec in list(self._slabs):  # cycles begun and never finished
             slab.release(spec)
+        if self._spare is not None and self._spare[1] is not None:
+            slab.release(self._spare[1][0])
+            self._spare[1][1].close()
+        self._spare = None
         for connection, process in zip(self._connections, self._processes):
             if self._pending.get(connection):
                 process.terminate()
