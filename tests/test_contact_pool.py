@@ -298,3 +298,16 @@ def test_pictures_drawn_by_the_workers_are_the_pictures_drawn_here(pool, tmp_pat
     assert [p.name for p in here] == [p.name for p in there] and sum(p.suffix == '.png' for p in here) == 3
     for mine, theirs in zip(here, there):
         assert mine.read_bytes() == theirs.read_bytes(), mine.name
+
+
+def test_worn_geometry_built_on_the_painters_is_the_wear_node_s_own(pool):
+    """knee-sim run's wear node has its Mesh and Marker built on the painter processes, from the
+    joint they build from the recipe: the bytes are those its own thread builds."""
+    from knee_sim_ros.worn_geometry import worn_geometry_cdr, worn_geometry_cdr_of
+    config = pipeline.PipelineConfig.from_mapping({'grid_per_compartment': 16})
+    joint = pipeline.build_joint(config)
+    surface = joint.primary
+    damage = np.linspace(0.0, 0.08, len(surface.elements))
+    here = worn_geometry_cdr(surface, damage, 123_456_789)
+    there = pool.submit_call(worn_geometry_cdr_of, joint.recipe, surface.name, damage, 123_456_789).result()
+    assert set(here) == {'mesh', 'marker'} and here == there

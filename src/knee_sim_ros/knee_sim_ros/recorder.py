@@ -9,6 +9,7 @@ from collections import deque
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
 from knee_wear_core.bagio import BagWriter
@@ -16,7 +17,11 @@ from knee_wear_core.bagio import BagWriter
 from .contact_node import OUTPUT_QOS
 from .conversions import cloud_fields, scatter
 from .msg_definitions import definition
-from .wear_node import LATCHED
+
+RECORD_LATCHED = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                            reliability=ReliabilityPolicy.RELIABLE)
+"""The latched topics as the recorder reads them: as the wear node offers them (LATCHED), with
+room for ten, so two steps' geometry published close together are both recorded."""
 
 
 class OutputRecorder(Node):
@@ -34,7 +39,7 @@ class OutputRecorder(Node):
             self.writer.add_channel(topic, type_name, qos=None, definition=definition(type_name))
             self.counts[topic] = 0
             self.create_subscription(cls, topic, lambda data, t=topic, c=cls: self._keep(t, c, data),
-                                     LATCHED if latched else OUTPUT_QOS, raw=True)
+                                     RECORD_LATCHED if latched else OUTPUT_QOS, raw=True)
 
     def _keep(self, topic: str, cls, data: bytes) -> None:
         now, data = time.time_ns(), bytes(data)

@@ -24,14 +24,14 @@ from visualization_msgs.msg import Marker
 from knee_wear_core import pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.simulation import WearState
-from knee_wear_core.worn import worn_mesh
 
 from .contact_node import OUTPUT_QOS
-from .conversions import checked_fields, colour_ramp, header
-from .fast_cdr import RawCloud, cloud_cdr, marker_cdr, mesh_cdr
+from .conversions import checked_fields
+from .fast_cdr import RawCloud, cloud_cdr
 from .experiment import ExperimentListener
 from .params import declare, value
 from .pipeline_params import declare_pipeline, surface_topic
+from .worn_geometry import worn_geometry_cdr, worn_geometry_cdr_of
 
 MM = 1e-3
 LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -41,14 +41,18 @@ ELEMENT_FIELDS = ('pressure', 'sliding_velocity_x', 'sliding_velocity_y', 'slidi
 WARM_UP = 'warm up'
 """The geometry thread's first job: the worn geometry of the start state, built and not published.
 Its first build finds the vertices' nearest elements and loads the message types (some 70 ms),
-which would otherwise fall in the first step, on which the next cycle waits."""
+which would otherwise fall in the first step, on which the next cycle waits (on painters, it
+builds their joint)."""
 RESUME_WAIT_S = 2.0   # a resumed node announces its step again after this long without a cloud
 DAMAGE_FIELDS = ['x', 'y', 'z', 'wear_depth', 'creep', 'damage', 'step']   # docs/streams.md; SI
 
 
 class WearNode(Node):
-    def __init__(self, **kwargs):
+    def __init__(self, pool=None, **kwargs):
+        """pool: a ContactPool whose painter processes build the worn geometry (knee-sim run);
+        without one, the node's own geometry thread builds it."""
         super().__init__('wear_node', **kwargs)
+        self._pool = pool
         self.config = declare_pipeline(self)
         declare(self, 'state_dir', '', 'directory for the saved state (empty: do not save)', read_only=True)
         declare(self, 'resume', True, 'resume from state_dir/wear_state.npz if it exists', read_only=True)
@@ -209,11 +213,7 @@ class WearNode(Node):
                 return
             state, t_ns = (self.state, 0) if job is WARM_UP else job
             try:
-                for surface in self.joint.surfaces:
-                    damage = state.surfaces[surface.name].damage_mm
-                    mesh = worn_mesh(surface.pair.casting, surface.elements, damage)
-                    messages = {'mesh': mesh_cdr(mesh.vertices * MM, mesh.faces),
-                                'marker': damage_marker(surface, mesh, damage, t_ns)}
+                for surface, messages in zip(self.joint.surfaces, self._worn_geometry(state, t_ns)):
                     if job is not WARM_UP:
                         for kind, data in messages.items():
                             self._latch(surface.name, kind, data)
@@ -223,6 +223,15 @@ class WearNode(Node):
                 raise
             finally:
                 self._geometry.task_done()
+
+    def _worn_geometry(self, state, t_ns: int) -> list[dict]:
+        """Each surface's worn_geometry_cdr, on the painters if there are some."""
+        damage = [state.surfaces[s.name].damage_mm for s in self.joint.surfaces]
+        if self._pool is None or self.joint.recipe is None:
+            return [worn_geometry_cdr(s, d, t_ns) for s, d in zip(self.joint.surfaces, damage)]
+        jobs = [self._pool.submit_call(worn_geometry_cdr_of, self.joint.recipe, s.name, d, t_ns)
+                for s, d in zip(self.joint.surfaces, damage)]
+        return [job.result() for job in jobs]
 
     def _latch(self, surface: str, kind: str, data: bytes) -> None:
         self.pub[surface][kind].publish(data)
@@ -241,18 +250,6 @@ class WearNode(Node):
         """The geometry worker ends before its publishers go."""
         self.stop()
         super().destroy_node()
-
-
-def damage_marker(surface, mesh, damage_mm: np.ndarray, t_ns: int) -> bytes:
-    """TRIANGLE_LIST of the worn surface, each vertex coloured by its interpolated damage depth (CDR)."""
-    from knee_wear_core.worn import vertex_damage_mm
-    depth = vertex_damage_mm(surface.pair.casting, surface.elements, damage_mm)
-    marker = Marker(header=header(surface.name, t_ns), ns=f'{surface.name}/damage', id=0, type=Marker.TRIANGLE_LIST,
-                    action=Marker.ADD)
-    marker.pose.orientation.w = 1.0
-    marker.scale.x = marker.scale.y = marker.scale.z = 1.0
-    corners = mesh.faces.ravel()
-    return marker_cdr(marker, mesh.vertices[corners] * MM, colour_ramp(depth[corners], float(max(depth.max(), 1e-9))))
 
 
 def main(args=None):

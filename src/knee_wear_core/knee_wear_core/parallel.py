@@ -225,8 +225,8 @@ def _serve(connection, index: int, claims) -> None:
         if kind == 'stop':
             return
         if kind == 'warm':
-            if message[0] is not None:
-                _joint_for(message[0])
+            if message[0] is not None:  # the BVH too, built now rather than in the first frame
+                joint_for(message[0]).primary.pair.engine  # noqa: B018
             continue
         recipe, cycle, parts, starts, damage, spec = message
         claimed, loaded = _claim(claims), False
@@ -235,7 +235,7 @@ def _serve(connection, index: int, claims) -> None:
         while claimed < len(parts):
             part = parts[claimed]
             try:
-                joint = _joint_for(recipe)
+                joint = joint_for(recipe)
                 if not loaded:  # the cycle's damage, once, however many segments this worker solves
                     joint.set_damage(damage if damage is not None else slab.read_damage(spec))
                     loaded = True
@@ -270,11 +270,11 @@ def _start_painter() -> None:
     import_plotting()
 
 
-def _joint_for(recipe):
+def joint_for(recipe):
+    """In a worker or painter: the joint of this recipe, built on first use and kept."""
     if recipe not in _joints:
         from .pipeline import build_joint
-        joint = _joints[recipe] = build_joint(recipe)
-        joint.primary.pair.engine  # noqa: B018 (the BVH, built now rather than in the first frame)
+        _joints[recipe] = build_joint(recipe)
     return _joints[recipe]
 
 

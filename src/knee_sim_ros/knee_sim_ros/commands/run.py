@@ -117,7 +117,7 @@ class Graph:
         self.quiet = {'context': self.context, 'start_parameter_services': False}  # fewer entities to wait on
         self.contact = self._add(ContactNode(**self.quiet, pool=pool,
                                              parameter_overrides=as_parameters(params['contact_node'])))
-        self.wear = self._add(WearNode(**self.quiet, parameter_overrides=as_parameters(
+        self.wear = self._add(WearNode(**self.quiet, pool=pool, parameter_overrides=as_parameters(
             {**params['wear_node'], 'state_dir': str(state_dir)})))
         sizes = {s.name: len(s.elements) for s in self.wear.joint.surfaces}
         self.topics = output_topics(self.wear.joint)
