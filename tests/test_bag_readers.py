@@ -4,6 +4,8 @@ Same topics, same log times, same raw bytes and the same decoded values, on ever
 and every real rosbag2 fixture. Where an independent reader cannot decode a channel (service
 events) rclpy's own types are the reference.
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 from bag_reference import FIXTURES, all_bag_dirs, ours, plain, with_mcap_ros2, with_rosbags
@@ -139,3 +141,15 @@ def test_messages_come_in_mcap_s_log_time_order_with_ties_in_file_order(tmp_path
         theirs = [(c.topic, m.log_time, bytes(m.data)) for _, c, m in reader.iter_messages(log_time_order=True)]
     assert len(chunks) > 3 and mine == theirs
     assert [t for _, t, _ in mine] == sorted(t * 1_000_000 for t in stamps_ms)
+
+
+@pytest.mark.parametrize('name', ['dm_simulator_gait', 'force5_patellofemoral'])
+def test_a_held_bag_serves_the_messages_the_file_gives(name):
+    """Bag.held(): read once into memory, the same messages in the same order, by topic too."""
+    bag = open_bag(Path('bags') / name)
+    held = bag.held()
+    fields = lambda m: (m.channel.topic, m.log_time_ns, m.publish_time_ns, m.data, m.index)  # noqa: E731
+    assert [fields(m) for m in held.messages()] == [fields(m) for m in bag.messages()]
+    topic = bag.channels[0].topic
+    assert [fields(m) for m in held.messages([topic])] == [fields(m) for m in bag.messages([topic])]
+    assert held.metadata == bag.metadata and held.message_count == bag.message_count

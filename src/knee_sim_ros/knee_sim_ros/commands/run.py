@@ -37,6 +37,7 @@ def run(args) -> int:
         from ..progress import Progress
         from .setup import prepare
         job = prepare(args)
+        job.bag = job.bag.held()  # read once: the cycles are counted, then the replay holds every message
         progress = Progress('run', job.config.step_count)
         pool = early.match(job.config)
         graph = Graph(job, pool)

@@ -221,6 +221,16 @@ class Bag:
         """Experiment metadata: rosbag2 custom_data, JSON values parsed."""
         self.warnings: list[str] = []
         self._types: dict[str, MessageTypes | InputError] = {}
+        self._held: list[RawMessage] | None = None
+
+    def held(self) -> 'Bag':
+        """This bag with all its messages read once and held in memory, where messages() then
+        serves them from: for a command that reads a bag more than once and holds its messages
+        anyway (knee-sim run counts the cycles, then the replay keeps every message)."""
+        import copy
+        other = copy.copy(self)
+        other._held = list(self.messages())
+        return other
 
     @property
     def size_bytes(self) -> int:
@@ -241,6 +251,11 @@ class Bag:
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
         """Raw messages of `topics` (all if None) in log-time order, ties in file order."""
         wanted = None if topics is None else set(topics)
+        if self._held is not None:
+            return iter(self._held if wanted is None else [m for m in self._held if m.channel.topic in wanted])
+        return self._read(wanted)
+
+    def _read(self, wanted) -> Iterator[RawMessage]:
         streams = [self._file_messages(i, wanted) for i in range(len(self._scans))]
         indices: dict[str, int] = {}
         for log_time, _, _, message, channel in heapq.merge(*streams, key=lambda item: item[:3]):
