@@ -302,7 +302,11 @@ def test_pictures_drawn_by_the_workers_are_the_pictures_drawn_here(pool, tmp_pat
 
 def test_worn_geometry_built_on_the_painters_is_the_wear_node_s_own(pool):
     """knee-sim run's wear node has its Mesh and Marker built on the painter processes, from the
-    joint they build from the recipe: the bytes are those its own thread builds."""
+    joint they build from the recipe: the messages are those its own thread builds (the Mesh
+    bytes too; the Marker's fields come through rclpy, which leaves its padding unwritten)."""
+    from rclpy.serialization import deserialize_message
+    from visualization_msgs.msg import Marker
+
     from knee_sim_ros.worn_geometry import worn_geometry_cdr, worn_geometry_cdr_of
     config = pipeline.PipelineConfig.from_mapping({'grid_per_compartment': 16})
     joint = pipeline.build_joint(config)
@@ -310,4 +314,5 @@ def test_worn_geometry_built_on_the_painters_is_the_wear_node_s_own(pool):
     damage = np.linspace(0.0, 0.08, len(surface.elements))
     here = worn_geometry_cdr(surface, damage, 123_456_789)
     there = pool.submit_call(worn_geometry_cdr_of, joint.recipe, surface.name, damage, 123_456_789).result()
-    assert set(here) == {'mesh', 'marker'} and here == there
+    assert set(here) == set(there) == {'mesh', 'marker'} and here['mesh'] == there['mesh']
+    assert deserialize_message(here['marker'], Marker) == deserialize_message(there['marker'], Marker)

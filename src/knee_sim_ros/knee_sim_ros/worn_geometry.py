@@ -2,8 +2,8 @@
 
 Built in the wear node's own thread, or, in knee-sim run, on the painter processes
 (knee_wear_core.parallel.ContactPool.submit_call): there they take no interpreter lock from the
-node process, whose executor carries each step's damage to the next cycle. The bytes are the
-same wherever they are built (tests/test_graph_nodes.py).
+node process, whose executor carries each step's damage to the next cycle. The messages are
+the same wherever they are built (tests/test_contact_pool.py).
 """
 import numpy as np
 from visualization_msgs.msg import Marker
