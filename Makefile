@@ -13,11 +13,14 @@ export MPLBACKEND ?= Agg
 
 venv: $(STAMP)
 
+# The editable installs get their bytecode compiled as pip and colcon compile an installed package's:
+# where PYTHONDONTWRITEBYTECODE is set (this machine, CI), every start would compile them again.
 $(STAMP): requirements.txt src/knee_wear_core/setup.py src/knee_sim_ros/setup.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements.txt
 	$(BIN)/python -m pip install --quiet --no-deps -e src/knee_wear_core -e src/knee_sim_ros
+	$(BIN)/python -m compileall -q src bench
 	touch $(STAMP)
 
 # The main job on the shipped default: the DM fluoroscopy gait replayed through the node graph.

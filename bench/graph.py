@@ -103,7 +103,15 @@ def reference_cycle_s() -> float:
     return best_time_s(lambda: joint.run_cycle_with_results(cycle), 3)
 
 
+def compile_sources() -> None:
+    """Bytecode for the editable packages, as an installed package has it: with
+    PYTHONDONTWRITEBYTECODE set (this machine), each command would compile them anew."""
+    import compileall
+    compileall.compile_dir(str(REPO / 'src'), quiet=1)
+
+
 def main() -> None:
+    compile_sources()
     parser = argparse.ArgumentParser()
     parser.add_argument('--rate', type=float, default=32.0, help='replay rate of knee-sim run (default 32)')
     parser.add_argument('--repeats', type=int, default=3, help='runs of each command (default 3)')
