@@ -148,9 +148,12 @@ def test_more_workers_than_segments_solve_each_segment_once():
     every segment is solved by exactly one, giving what the calling process gives."""
     config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 8})
     joint = pipeline.build_joint(config)
+    from dataclasses import replace
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    cycle = replace(cycle, times_s=cycle.times_s[:3], poses=cycle.poses[:3], axial_force_n=cycle.axial_force_n[:3])
     name, mine, theirs = joint.primary.name, joint.copy(), joint.copy()
-    pool = ContactPool(len(segments(len(cycle))) + 1, joint.recipe)
+    assert len(segments(len(cycle))) == 3
+    pool = ContactPool(4, joint.recipe)
     try:
         for _ in range(2):  # the counter starts again with each cycle
             there, _ = pool.run_cycle(theirs, cycle)

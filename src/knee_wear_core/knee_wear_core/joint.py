@@ -25,10 +25,13 @@ from .transforms import invert
 from .wear import check_wear_factor
 
 
-SEGMENTS = 4
+SEGMENTS = 8
 """A cycle's frames are solved in this many runs of consecutive frames, each starting afresh, so
 that worker processes can solve them side by side (knee_wear_core.parallel). The number is fixed:
-results never depend on how many processes there are, nor on which solves which segment."""
+results never depend on how many processes there are, nor on which solves which segment. Eight
+rather than four: a segment beginning where the last cycle solved its first frame
+(Joint.segment_starts) costs no more than the frames it interrupts (a serial DM cycle takes as
+long either way), and the smaller the last segment, the less a worker idles at a cycle's end."""
 
 
 def segments(frames: int, count: int = SEGMENTS) -> list[range]:
