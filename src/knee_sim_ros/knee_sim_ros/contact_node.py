@@ -209,6 +209,9 @@ class ContactNode(Node):
         cycle = pipeline.analysis_to_cycle(self.config, analysis)
         finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool)
         self._between_cycles = False
+        if analysis.index == 0:  # while the workers solve: a process's first log line costs 70 ms
+            self.get_logger().info(f'first cycle framed: solving {len(cycle)} frames of '
+                                   f'{", ".join(s.name for s in self.joint.surfaces)}')
         self._publish_deferred()
         contact = finish()
         self._between_cycles = True
