@@ -24,8 +24,9 @@ class RayEngine:
 
     def __init__(self, mesh: trimesh.Trimesh):
         self.mesh = mesh
-        self._v0 = mesh.triangles[:, 0, :].copy()
-        self._normals = mesh.face_normals.copy()
+        # plain arrays, not trimesh's tracked ones: each view of those runs Python code
+        self._v0 = np.array(mesh.triangles[:, 0, :], float)
+        self._normals = np.array(mesh.face_normals, float)
         self.normal_columns = np.ascontiguousarray(self._normals.T)     # (3, faces)
         self.plane_offsets = dot_rows(self._v0, self._normals)          # each triangle's plane: n . x = offset
 
@@ -64,10 +65,12 @@ class EmbreeEngine(RayEngine):
         super().__init__(mesh)
         from embreex import rtcore_scene
         from embreex.mesh_construction import TriangleMesh
-        self._shift = mesh.vertices.min(axis=0)
+        vertices = np.array(mesh.vertices, float)
+        self._shift = vertices.min(axis=0)
         self._scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(scene=self._scene, vertices=(mesh.vertices - self._shift).astype(np.float32),
-                     indices=mesh.faces.astype(np.int32))
+        # plain arrays: embreex reads them element by element, and a tracked array runs Python per view
+        TriangleMesh(scene=self._scene, vertices=np.array(vertices - self._shift, np.float32),
+                     indices=np.array(mesh.faces, np.int32))
         self.first_face(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))  # build the BVH now
 
     def first_face(self, origins, directions):
