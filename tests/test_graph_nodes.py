@@ -375,6 +375,9 @@ def test_bad_parameters_are_refused_with_a_message_naming_them(node_class):
             ReplayNode(context=context, parameter_overrides=parameters(bag=str(BAGS / 'dm_fluoro_gait'), rate=-1.0))
         with pytest.raises(InputError, match='parameter bag is required'):
             ReplayNode(context=context)
+        # each refused node was destroyed before its error went up: none is left in the context
+        looking = add(executor, nodes, Node('looking', context=context))
+        assert {'contact_node', 'wear_node', 'replay_node'}.isdisjoint(looking.get_node_names())
 
 
 def test_read_only_parameters_are_refused_at_runtime(tmp_path):

@@ -41,8 +41,12 @@ class ReplayNode(Node):
     def __init__(self, bag=None, **kwargs):
         """bag: in-process use, the parameter's bag already opened (knee_wear_core.bagio.open_bag)."""
         super().__init__('replay_node', **kwargs)
-        self._declare()
-        self.bag = bag if bag is not None else open_bag(_required(value(self, 'bag'), 'bag'))
+        try:
+            self._declare()
+            self.bag = bag if bag is not None else open_bag(_required(value(self, 'bag'), 'bag'))
+        except InputError:
+            self.destroy_node()  # refused: nothing left behind in the context
+            raise
         self.stats = []  # (publish wall ns - scheduled wall ns) per message
         self.published = {}  # topic -> messages published so far
         self.backpressure = None  # in-process use: a callable, False while the consumer is too far behind

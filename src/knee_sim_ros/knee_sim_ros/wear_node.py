@@ -242,9 +242,10 @@ class WearNode(Node):
         self._geometry.join()
 
     def stop(self) -> None:
-        if self._geometry_thread.is_alive():
+        thread = getattr(self, '_geometry_thread', None)  # none yet if the parameters were refused
+        if thread is not None and thread.is_alive():
             self._geometry.put(None)
-            self._geometry_thread.join(timeout=5)
+            thread.join(timeout=5)
 
     def destroy_node(self) -> None:
         """The geometry worker ends before its publishers go."""
