@@ -5,11 +5,15 @@ insert; these write the same bytes (tests compare them with rclpy's serialize_me
 published raw. Little-endian plain CDR: a 4-byte encapsulation header, then each primitive
 aligned to its size relative to the end of the header.
 """
+import struct
+
 import numpy as np
 from rclpy.serialization import serialize_message
 from visualization_msgs.msg import Marker
 
 HEADER = b'\x00\x01\x00\x00'
+_U32 = struct.Struct('<I').pack
+_TO_4 = (b'', b'\x00\x00\x00', b'\x00\x00', b'\x00')   # padding to 4 after length % 4
 
 
 def _pad(length: int, alignment: int) -> bytes:
@@ -83,16 +87,20 @@ class _Writer:
         self.body += _pad(len(self.body), size)
 
     def u32(self, value: int) -> None:
-        self.align(4)
-        self.body += int(value).to_bytes(4, 'little')
+        body = self.body
+        body += _TO_4[len(body) & 3]
+        body += _U32(value)
 
     def u8(self, value: int) -> None:
         self.body.append(int(value))
 
     def string(self, text: str) -> None:
-        data = text.encode() + b'\x00'
-        self.u32(len(data))
-        self.body += data
+        """A summary is some fifty strings a frame at 100 frames a cycle: kept to few steps."""
+        data, body = text.encode(), self.body
+        body += _TO_4[len(body) & 3]
+        body += _U32(len(data) + 1)
+        body += data
+        body.append(0)
 
     def header(self, frame_id: str, t_ns: int) -> None:
         sec, nanosec = divmod(int(t_ns), 1_000_000_000)
