@@ -97,7 +97,10 @@ def create(frames: int, elements: dict[str, int]) -> tuple[SlabSpec, mmap.mmap] 
             os.posix_fallocate(fd, 0, spec.size)
         else:
             os.ftruncate(fd, spec.size)
-        return spec, mmap.mmap(fd, spec.size)
+        # mapped in full now (the pool makes the file ahead, while the workers solve), so reading
+        # the cycle back, on which the next cycle waits, takes no page faults
+        populate = getattr(mmap, 'MAP_POPULATE', 0)
+        return spec, mmap.mmap(fd, spec.size, flags=mmap.MAP_SHARED | populate)
     except OSError:
         os.unlink(path)
         return None
