@@ -65,7 +65,9 @@ def exponent(t_small: float, t_large: float, factor: float) -> float:
 
 
 def best_wall_s(*args, **kwargs) -> float:
-    return min(wall_s(*args, **kwargs) for _ in range(2))
+    """Best of 5: on this VM single runs of half a second swing by a third, and with the best of
+    2 the exponents below came out anywhere from 0.9 to 1.2 for the same code."""
+    return min(wall_s(*args, **kwargs) for _ in range(5))
 
 
 def linearity(insert, elements_large) -> dict:
