@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .raycast import Probe
-from .transforms import into_frame_matrix
+from .transforms import dot_columns, into_frame_matrix
 
 CLEARANCE_MM = 0.25
 """Elements closer than this to contact (by their bound) are cast and form load mode's linear
@@ -54,13 +54,12 @@ def predict(last: Probe, normal_columns: np.ndarray, ray_origin_columns: np.ndar
     o = into_frame_matrix(target_pose).T @ ray_origin_columns
     m = last.target_normals_local                           # NaN where the last ray missed
     to_point = last.target_points_mm - o
-    cos = m[0] * d[0] + m[1] * d[1] + m[2] * d[2]
+    cos = dot_columns(m, d)
     facing = cos < -GRAZING
-    along_ray = to_point[0] * d[0] + to_point[1] * d[1] + to_point[2] * d[2]
-    along = (m[0] * to_point[0] + m[1] * to_point[1] + m[2] * to_point[2]) / np.where(facing, cos, -1.0)
+    along_ray = dot_columns(to_point, d)
+    along = dot_columns(m, to_point) / np.where(facing, cos, -1.0)
     # the slip: from the ray's foot on the moved plane to the old hit point, squared
-    slip2 = np.maximum(to_point[0] * to_point[0] + to_point[1] * to_point[1] + to_point[2] * to_point[2]
-                       - 2 * along * along_ray + along * along, 0.0)
+    slip2 = np.maximum(dot_columns(to_point, to_point) - 2 * along * along_ray + along * along, 0.0)
     planar = np.where(facing, reach_mm - along, -np.inf)
     bound = np.where(facing & (slip2 <= SLIP_LIMIT_MM ** 2), planar + slip2 / (2 * radius_mm) / np.abs(cos), np.inf)
     miss = np.flatnonzero(last.target_face < 0)

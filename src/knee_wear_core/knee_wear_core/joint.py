@@ -160,6 +160,8 @@ class Joint:
 
     def assemble(self, cycle: Cycle, parts: list[dict[str, list[FrameResult]]], stacked: dict | None = None):
         """(SurfaceFrames, FrameResults) per surface from the segments' results, in frame order.
+        Every cycle, in this process or on a pool, passes here: so it is where the joint keeps
+        the cycle's solved free DOFs for the next one's segment_starts.
 
         stacked: surface -> field -> the whole cycle's array of that field (SurfaceFrames.from_results)."""
         results = {s.name: [r for part in parts for r in part[s.name]] for s in self.surfaces}

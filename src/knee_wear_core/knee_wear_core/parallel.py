@@ -135,8 +135,7 @@ class ContactPool:
         spare, self._spare = self._spare, None
         if spare is not None and spare[0] == key:
             return spare[1]
-        if spare is not None and spare[1] is not None:
-            slab.release(spare[1][0])
+        _discard(spare)
         return slab.create(key[0], dict(key[1]))
 
     def _make_spare(self, key) -> None:
@@ -179,9 +178,7 @@ class ContactPool:
         from . import slab
         for spec in list(self._slabs):  # cycles begun and never finished
             slab.release(spec)
-        if self._spare is not None and self._spare[1] is not None:
-            slab.release(self._spare[1][0])
-            self._spare[1][1].close()
+        _discard(self._spare)
         self._spare = None
         for connection, process in zip(self._connections, self._processes):
             if self._pending.get(connection):
@@ -244,6 +241,14 @@ def _serve(connection, index: int, claims) -> None:
                 reply = ('error', part, _picklable(error))
             claimed = _claim(claims)  # before replying: the last reply means this worker claims no more
             connection.send((*reply, claimed >= len(parts)))
+
+
+def _discard(spare) -> None:
+    """A file made ahead (ContactPool._make_spare) that no cycle will use: unlinked and unmapped."""
+    if spare is not None and spare[1] is not None:
+        from . import slab
+        slab.release(spare[1][0])
+        spare[1][1].close()
 
 
 def _claim(claims) -> int:

@@ -12,7 +12,7 @@ import numpy as np
 import trimesh
 
 from .errors import InputError
-from .transforms import dot_rows, homogeneous, into_frame_matrix
+from .transforms import dot_columns, dot_rows, homogeneous, into_frame_matrix
 
 ENGINES = ('embree', 'trimesh')
 
@@ -180,12 +180,12 @@ def recast(found: Probe, rows: np.ndarray, origins: np.ndarray, directions: np.n
     faces = face[hit]
     m = engine.normal_columns[:, faces]
     ray = directions[:, hit]
-    cos = m[0] * ray[0] + m[1] * ray[1] + m[2] * ray[2]
+    cos = dot_columns(m, ray)
     front = cos < 0
     if not front.all():
         hit, faces, m, ray, cos = hit[front], faces[front], m[:, front], ray[:, front], cos[front]
     start = origins[:, hit]
-    t = (engine.plane_offsets[faces] - (start[0] * m[0] + start[1] * m[1] + start[2] * m[2])) / cos
+    t = (engine.plane_offsets[faces] - dot_columns(start, m)) / cos
     if not fresh and len(hit) < len(rows):
         missed = np.ones(len(rows), bool)
         missed[hit] = False

@@ -113,3 +113,8 @@ def into_frame_matrix(pose: np.ndarray) -> np.ndarray:
 def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(n,): the dot product of each row of two (n, 3) arrays."""
     return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
+
+
+def dot_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n,): the dot product of each column of two (3, n) arrays (each row contiguous: fast)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
