@@ -13,11 +13,11 @@ sys.path.insert(0, str(Path(__file__).parents[1] / 'tests'))
 from common import emit  # noqa: E402
 from shapes import flat_layer, pose_z, sphere_cap  # noqa: E402
 
-from knee_wear_core.contact import ContactPair  # noqa: E402
-from knee_wear_core.elements import grid_elements, triangle_elements  # noqa: E402
-from knee_wear_core.geometry import data_file, dm_femur, dm_insert  # noqa: E402
-from knee_wear_core.pressure import Material  # noqa: E402
-from knee_wear_core.transforms import pose_matrix  # noqa: E402
+from knee_wear_core.contact.pair import ContactPair  # noqa: E402
+from knee_wear_core.contact.elements import grid_elements, triangle_elements  # noqa: E402
+from knee_wear_core.experiments.designs import data_file, dm_femur, dm_insert  # noqa: E402
+from knee_wear_core.contact.pressure import Material  # noqa: E402
+from knee_wear_core.geometry.transforms import pose_matrix  # noqa: E402
 
 LINEAR = [(20.0, 5.0, 0.05, 10.0, 0.45), (40.0, 8.0, 0.10, 463.0, 0.46), (15.0, 3.0, 0.03, 1.5, 0.30),
           (30.0, 2.0, 0.08, 5.0, 0.0)]

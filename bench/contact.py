@@ -12,11 +12,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from common import best_time_s, emit  # noqa: E402
 
-from knee_wear_core.contact import ContactPair  # noqa: E402
-from knee_wear_core.elements import grid_elements  # noqa: E402
-from knee_wear_core.geometry import data_file, dm_femur, dm_insert  # noqa: E402
-from knee_wear_core.pressure import Material  # noqa: E402
-from knee_wear_core.transforms import pose_matrix  # noqa: E402
+from knee_wear_core.contact.pair import ContactPair  # noqa: E402
+from knee_wear_core.contact.elements import grid_elements  # noqa: E402
+from knee_wear_core.experiments.designs import data_file, dm_femur, dm_insert  # noqa: E402
+from knee_wear_core.contact.pressure import Material  # noqa: E402
+from knee_wear_core.geometry.transforms import pose_matrix  # noqa: E402
 
 TARGETS = (2500, 10000, 40000)
 

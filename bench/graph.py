@@ -65,8 +65,8 @@ def embree_threads_ratio() -> float:
 
     import numpy as np
 
-    from knee_wear_core.geometry import dm_femur
-    from knee_wear_core.raycast import EmbreeEngine
+    from knee_wear_core.experiments.designs import dm_femur
+    from knee_wear_core.contact.raycast import EmbreeEngine
     engine = EmbreeEngine(dm_femur().mesh)
     origins = np.random.default_rng(0).random((200_000, 3)) * 40 - 20
     origins[:, 1] = -50
@@ -92,7 +92,7 @@ def reference_cycle_s() -> float:
     """This machine's speed now: one load-mode contact cycle of the same bag and grid, solved in
     this process with no workers (best of 3). The targets are absolute, but this VM's speed
     drifts by a third over a day; a run's factor is read against the reference beside it."""
-    from knee_wear_core import pipeline
+    from knee_wear_core.run import pipeline
     from knee_wear_core.bagio import open_bag
     config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 56})
     bag = open_bag(BAG)

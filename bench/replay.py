@@ -36,9 +36,9 @@ def replay_error_ms(duration_s: float) -> np.ndarray:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
-    from knee_sim_ros.entry import freeze_heap
-    from knee_sim_ros.replay_node import ReplayNode
-    from knee_wear_core import pipeline
+    from knee_sim_ros.nodes.entry import freeze_heap
+    from knee_sim_ros.nodes.replay_node import ReplayNode
+    from knee_wear_core.run import pipeline
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=60 + os.getpid() % 100)

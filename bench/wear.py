@@ -27,13 +27,13 @@ sys.path.insert(0, str(Path(__file__).parent))
 from common import emit  # noqa: E402
 from contact import grid_for  # noqa: E402
 
-from knee_wear_core.contact import ContactPair  # noqa: E402
-from knee_wear_core.cycle import Cycle  # noqa: E402
-from knee_wear_core.geometry import dm_femur, dm_insert  # noqa: E402
-from knee_wear_core.joint import Joint, WearSurface  # noqa: E402
-from knee_wear_core.profiles import dm_gait_cycle  # noqa: E402
-from knee_wear_core.simulation import simulate  # noqa: E402
-from knee_wear_core.studies import DM_MATERIAL, DM_MEDIAL_FRACTION, DM_WEAR_FACTOR  # noqa: E402
+from knee_wear_core.contact.pair import ContactPair  # noqa: E402
+from knee_wear_core.wear.cycle import Cycle  # noqa: E402
+from knee_wear_core.experiments.designs import dm_femur, dm_insert  # noqa: E402
+from knee_wear_core.joint.model import Joint, WearSurface  # noqa: E402
+from knee_wear_core.experiments.profiles import dm_gait_cycle  # noqa: E402
+from knee_wear_core.joint.simulation import simulate  # noqa: E402
+from knee_wear_core.experiments.studies import DM_MATERIAL, DM_MEDIAL_FRACTION, DM_WEAR_FACTOR  # noqa: E402
 
 ELEMENTS = 5000
 CYCLES = 1e5

@@ -21,15 +21,15 @@ import time
 
 import numpy as np
 
-from knee_wear_core.crossing import crossing
-from knee_wear_core.geometry import PatellofemoralDesign
-from knee_wear_core.heat import STANDARD_CONDITION, heat_flux_w_m2, temperature_rise
-from knee_wear_core.kinematics import frame_durations_s, sliding_velocity
-from knee_wear_core.pressure import Material
-from knee_wear_core.profiles import dm_gait_cycle, pf_gait_cycle
-from knee_wear_core.simulation import apply_step, simulate
-from knee_wear_core.studies import PF_MATERIAL, dm_joint, pf_joint, pf_static_split
-from knee_wear_core.worn import surface_report
+from knee_wear_core.wear.crossing import crossing
+from knee_wear_core.experiments.designs import PatellofemoralDesign
+from knee_wear_core.wear.heat import STANDARD_CONDITION, heat_flux_w_m2, temperature_rise
+from knee_wear_core.wear.sliding_velocity import frame_durations_s, sliding_velocity
+from knee_wear_core.contact.pressure import Material
+from knee_wear_core.experiments.profiles import dm_gait_cycle, pf_gait_cycle
+from knee_wear_core.joint.simulation import apply_step, simulate
+from knee_wear_core.experiments.studies import PF_MATERIAL, dm_joint, pf_joint, pf_static_split
+from knee_wear_core.wear.worn import surface_report
 
 PF_CYCLES = 375_000
 

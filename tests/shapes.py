@@ -2,7 +2,7 @@
 import numpy as np
 import trimesh
 
-from knee_wear_core.geometry import Surface, grid_mesh, orient_towards
+from knee_wear_core.geometry.surfaces import Surface, grid_mesh, orient_towards
 
 
 def flat_layer(half_mm: float, spacing_mm: float, name='layer') -> Surface:

@@ -6,10 +6,10 @@ from bag_reference import BAGS, SHIPPED
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.bagio.check import check_experiment
 from knee_wear_core.bagio.contract import ACTUATORS, FLUOROSCOPY, PATELLA
-from knee_wear_core.experiment_data import BODY_WEIGHT_KG, GRAVITY, dm_fluoroscopy, dm_pose_m
-from knee_wear_core.experiments import make_bags
-from knee_wear_core.geometry import PatellofemoralDesign, patella_pose
-from knee_wear_core.transforms import quaternion_to_matrix
+from knee_wear_core.experiments.sources import BODY_WEIGHT_KG, GRAVITY, dm_fluoroscopy, dm_pose_m
+from knee_wear_core.experiments.bags import make_bags
+from knee_wear_core.experiments.designs import PatellofemoralDesign, patella_pose
+from knee_wear_core.geometry.transforms import quaternion_to_matrix
 
 BW_N = BODY_WEIGHT_KG * GRAVITY
 

@@ -1,4 +1,4 @@
-"""Load mode casts only the elements its bound cannot clear (knee_wear_core.clearance).
+"""Load mode casts only the elements its bound cannot clear (knee_wear_core.contact.clearance).
 
 The shortcut must change nothing: every frame's pressures equal a full cast at the solved pose,
 the bound never falls below the true interpenetration, and on a flat target the prediction is
@@ -7,15 +7,15 @@ exact for any rigid motion.
 import numpy as np
 import pytest
 
-from knee_wear_core.clearance import CLEARANCE_MM, predict
-from knee_wear_core.contact import ContactPair
-from knee_wear_core.elements import grid_elements, triangle_elements
-from knee_wear_core.geometry import dm_femur, dm_insert
-from knee_wear_core.joint import Joint, WearSurface
-from knee_wear_core.pressure import Material
-from knee_wear_core.profiles import dm_gait_cycle
-from knee_wear_core.raycast import probe
-from knee_wear_core.transforms import homogeneous, pose_matrix
+from knee_wear_core.contact.clearance import CLEARANCE_MM, predict
+from knee_wear_core.contact.pair import ContactPair
+from knee_wear_core.contact.elements import grid_elements, triangle_elements
+from knee_wear_core.experiments.designs import dm_femur, dm_insert
+from knee_wear_core.joint.model import Joint, WearSurface
+from knee_wear_core.contact.pressure import Material
+from knee_wear_core.experiments.profiles import dm_gait_cycle
+from knee_wear_core.contact.raycast import probe
+from knee_wear_core.geometry.transforms import homogeneous, pose_matrix
 from shapes import flat_layer, sphere_cap
 
 UHMWPE = Material(463.0, 0.46)
@@ -40,8 +40,8 @@ def test_every_frame_equals_a_full_cast_at_its_solved_pose(dm_cycle_results):
 
 def test_the_cycle_casts_fewer_rays_than_elements_per_frame(dm_cycle_results, monkeypatch):
     """The point of the bound: after the first cast, most elements are not cast again."""
-    import knee_wear_core.contact as contact
-    import knee_wear_core.raycast as raycast
+    import knee_wear_core.contact.pair as contact
+    import knee_wear_core.contact.raycast as raycast
     pair, results = dm_cycle_results
     counts = []
     real = raycast.recast

@@ -8,7 +8,7 @@ import pytest
 from shapes import flat_layer, sphere_cap, write_mesh
 
 from knee_sim_ros.cli import main
-from knee_wear_core.pressure import Material
+from knee_wear_core.contact.pressure import Material
 
 
 @pytest.fixture()

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from shapes import flat_layer, pose_z, sphere_cap
 
-from knee_wear_core.contact import ContactPair, TargetLayer
-from knee_wear_core.elements import grid_elements, triangle_elements
-from knee_wear_core.pressure import Material
+from knee_wear_core.contact.pair import ContactPair, TargetLayer
+from knee_wear_core.contact.elements import grid_elements, triangle_elements
+from knee_wear_core.contact.pressure import Material
 
 CASES = [  # R, h, d0 (mm), E (MPa), v
     (20.0, 5.0, 0.05, 10.0, 0.45),

@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from knee_wear_core.contact import ContactPair
-from knee_wear_core.elements import grid_elements, triangle_elements
-from knee_wear_core.geometry import data_file, dm_femur, dm_insert
-from knee_wear_core.pressure import Material
-from knee_wear_core.transforms import pose_matrix
+from knee_wear_core.contact.pair import ContactPair
+from knee_wear_core.contact.elements import grid_elements, triangle_elements
+from knee_wear_core.experiments.designs import data_file, dm_femur, dm_insert
+from knee_wear_core.contact.pressure import Material
+from knee_wear_core.geometry.transforms import pose_matrix
 
 UHMWPE = Material(463.0, 0.46)
 

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from knee_wear_core import parallel, pipeline, slab
+from knee_wear_core.run import parallel, pipeline, slab
 from knee_wear_core.bagio import open_bag
-from knee_wear_core.joint import segments
-from knee_wear_core.parallel import ContactPool
+from knee_wear_core.joint.model import segments
+from knee_wear_core.run.parallel import ContactPool
 
 BAGS = 'bags'
 
@@ -241,7 +241,7 @@ def test_joints_built_twice_share_geometry_but_not_damage():
 
 FORKED = '''
 import numpy as np
-from knee_wear_core import parallel, pipeline
+from knee_wear_core.run import parallel, pipeline
 from knee_wear_core.bagio import open_bag
 assert parallel.start_method() == 'fork', parallel.start_method()
 config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
@@ -289,8 +289,8 @@ def test_the_allocator_keeps_large_blocks_on_glibc():
 
 
 def test_pictures_drawn_by_the_workers_are_the_pictures_drawn_here(pool, tmp_path):
-    from knee_wear_core.report import write_outputs
-    from knee_wear_core.simulation import initial_state
+    from knee_wear_core.run.report import write_outputs
+    from knee_wear_core.joint.simulation import initial_state
     config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
     joint = pipeline.build_joint(config)
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
@@ -310,7 +310,7 @@ def test_worn_geometry_built_on_the_painters_is_the_wear_node_s_own(pool):
     from rclpy.serialization import deserialize_message
     from visualization_msgs.msg import Marker
 
-    from knee_sim_ros.worn_geometry import worn_geometry_cdr, worn_geometry_cdr_of
+    from knee_sim_ros.nodes.worn_geometry import worn_geometry_cdr, worn_geometry_cdr_of
     config = pipeline.PipelineConfig.from_mapping({'grid_per_compartment': 16})
     joint = pipeline.build_joint(config)
     surface = joint.primary

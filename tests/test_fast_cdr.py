@@ -5,7 +5,7 @@ from rclpy.serialization import deserialize_message
 from shape_msgs.msg import Mesh
 from visualization_msgs.msg import Marker
 
-from knee_sim_ros.fast_cdr import marker_cdr, mesh_cdr
+from knee_sim_ros.messages.fast_cdr import marker_cdr, mesh_cdr
 
 
 def test_mesh_round_trips_through_rclpy():
@@ -37,8 +37,8 @@ def test_marker_round_trips_with_every_other_field_kept(count, frame):
 def test_cloud_round_trips_through_rclpy_as_conversions_cloud_builds_it():
     from sensor_msgs.msg import PointCloud2
 
-    from knee_sim_ros.conversions import cloud
-    from knee_sim_ros.fast_cdr import cloud_cdr
+    from knee_sim_ros.messages.conversions import cloud
+    from knee_sim_ros.messages.fast_cdr import cloud_cdr
     rng = np.random.default_rng(3)
     for frame, count in [('tibial_insert', 0), ('patella', 1), ('ab', 57)]:
         fields = {name: rng.random(count) for name in ('x', 'y', 'z', 'pressure', 'index')}
@@ -50,8 +50,8 @@ def test_cloud_round_trips_through_rclpy_as_conversions_cloud_builds_it():
 def test_raw_cloud_reads_what_rclpy_writes():
     from rclpy.serialization import serialize_message
 
-    from knee_sim_ros.conversions import checked_fields, cloud
-    from knee_sim_ros.fast_cdr import RawCloud
+    from knee_sim_ros.messages.conversions import checked_fields, cloud
+    from knee_sim_ros.messages.fast_cdr import RawCloud
     fields = {'pressure': np.arange(4.0), 'index': np.array([3.0, 1.0, 0.0, 7.0]), 'cycle': np.zeros(4)}
     raw = RawCloud(serialize_message(cloud('tibial_insert', 5_000_000_007, fields)))
     assert (raw.stamp_ns, raw.frame_id, raw.width, raw.height) == (5_000_000_007, 'tibial_insert', 4, 1)
@@ -63,8 +63,8 @@ def test_raw_cloud_reads_what_rclpy_writes():
 def test_a_truncated_cloud_is_refused_with_a_reason(cut):
     from rclpy.serialization import serialize_message
 
-    from knee_sim_ros.conversions import cloud
-    from knee_sim_ros.fast_cdr import RawCloud
+    from knee_sim_ros.messages.conversions import cloud
+    from knee_sim_ros.messages.fast_cdr import RawCloud
     from knee_wear_core.errors import InputError
     data = serialize_message(cloud('tibial_insert', 1, {'pressure': np.ones(5)}))
     with pytest.raises(InputError):
@@ -74,7 +74,7 @@ def test_a_truncated_cloud_is_refused_with_a_reason(cut):
 def test_diagnostic_array_round_trips_through_rclpy():
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-    from knee_sim_ros.fast_cdr import diagnostic_array_cdr
+    from knee_sim_ros.messages.fast_cdr import diagnostic_array_cdr
     statuses = [(0, 'tibial_insert/total', 'contact', 'tibial_insert', [('frame', '3'), ('total_force_n', '1999.5')]),
                 (0, 'tibial_insert/medial', 'no contact', 'tibial_insert', []),
                 (2, 'x/y', 'é', 'h', [('k', '')])]
@@ -90,9 +90,9 @@ def test_diagnostic_array_round_trips_through_rclpy():
 def test_joint_state_reader_gives_rclpy_s_channels_for_every_shipped_sample():
     from sensor_msgs.msg import JointState
 
-    from knee_sim_ros.fast_cdr import JointStateReader
+    from knee_sim_ros.messages.fast_cdr import JointStateReader
     from knee_wear_core.bagio import open_bag
-    from knee_wear_core.samples import actuator_channels, stamp_ns
+    from knee_wear_core.bagio.samples import actuator_channels, stamp_ns
     read = JointStateReader()
     for raw in open_bag('bags/dm_simulator_gait').messages(['/knee_sim/actuators']):
         msg = deserialize_message(raw.data, JointState)
@@ -105,7 +105,7 @@ def test_joint_state_reader_follows_changed_names_and_refuses_short_bytes():
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from knee_sim_ros.fast_cdr import JointStateReader
+    from knee_sim_ros.messages.fast_cdr import JointStateReader
     from knee_wear_core.errors import InputError
     read = JointStateReader()
     first = JointState(name=['flexion', 'axial_force'], position=[0.5, float('nan')], effort=[float('nan'), 900.0])
@@ -129,9 +129,9 @@ def test_joint_states_read_in_batches_give_what_one_by_one_gives():
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from knee_sim_ros.fast_cdr import JointStateReader
+    from knee_sim_ros.messages.fast_cdr import JointStateReader
     from knee_wear_core.bagio import open_bag
-    from knee_wear_core.samples import actuator_channels, actuator_values
+    from knee_wear_core.bagio.samples import actuator_channels, actuator_values
     samples = [bytes(raw.data) for raw in open_bag('bags/dm_simulator_gait').messages(['/knee_sim/actuators'])]
     nan = float('nan')
     samples[7:7] = [serialize_message(JointState(name=['flexion', 'axial_force'], position=[0.1 * i, nan],
@@ -155,9 +155,9 @@ def test_wrench_and_transform_bytes_read_back_as_rclpy_s_messages():
     from geometry_msgs.msg import TransformStamped, WrenchStamped
     from rclpy.serialization import serialize_message
 
-    from knee_sim_ros.conversions import pose_mm_to_transform, pose_mm_to_transform_cdr
-    from knee_sim_ros.fast_cdr import wrench_cdr
-    from knee_wear_core.transforms import axis_angle_matrix
+    from knee_sim_ros.messages.conversions import pose_mm_to_transform, pose_mm_to_transform_cdr
+    from knee_sim_ros.messages.fast_cdr import wrench_cdr
+    from knee_wear_core.geometry.transforms import axis_angle_matrix
     rng = np.random.default_rng(3)
     for frame, t_ns in [('tibial_insert', 1_700_000_000_123_456_789), ('ab', 5), ('femoral_component', 0)]:
         force, torque = rng.normal(size=3) * 1e3, rng.normal(size=3)
@@ -182,8 +182,8 @@ def test_raw_clouds_of_alternating_layouts_read_right_and_cloud_cdr_twice_gives_
     name lengths, read in turn, must each give rclpy's fields, and a second build the same bytes."""
     from sensor_msgs.msg import PointCloud2
 
-    from knee_sim_ros.conversions import cloud, cloud_fields
-    from knee_sim_ros.fast_cdr import RawCloud, cloud_cdr
+    from knee_sim_ros.messages.conversions import cloud, cloud_fields
+    from knee_sim_ros.messages.fast_cdr import RawCloud, cloud_cdr
     rng = np.random.default_rng(5)
     layouts = [('tibial_insert', ('x', 'y', 'pressure', 'index')), ('patella', ('wear_depth', 'creep')),
                ('ab', ('x', 'y', 'pressure', 'index')), ('tibial_insert', ('creep', 'wear_depth', 'step'))]
@@ -200,7 +200,7 @@ def test_raw_clouds_of_alternating_layouts_read_right_and_cloud_cdr_twice_gives_
 
 
 def test_an_index_out_of_order_or_repeated_is_refused_and_one_out_of_order_is_taken():
-    from knee_sim_ros.conversions import checked_fields, cloud
+    from knee_sim_ros.messages.conversions import checked_fields, cloud
     from knee_wear_core.errors import InputError
     shuffled = {'pressure': np.ones(3), 'index': np.array([4.0, 1.0, 2.0])}
     assert list(checked_fields(cloud('s', 1, shuffled), ('pressure',), 8, indexed=True)['index']) == [4.0, 1.0, 2.0]

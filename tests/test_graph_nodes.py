@@ -31,17 +31,17 @@ from sensor_msgs.msg import JointState, PointCloud2
 from shape_msgs.msg import Mesh
 from visualization_msgs.msg import Marker
 
-from knee_sim_ros.contact_node import ContactNode
-from knee_sim_ros.entry import freeze_heap
-from knee_sim_ros.conversions import cloud, cloud_fields, stamp_ns, transform_to_pose_mm, scatter
-from knee_sim_ros.pipeline_params import surface_topic
-from knee_sim_ros.replay_node import ReplayNode
-from knee_sim_ros.wear_node import STATE_FILE, WearNode
-from knee_wear_core import pipeline
+from knee_sim_ros.nodes.contact_node import ContactNode
+from knee_sim_ros.nodes.entry import freeze_heap
+from knee_sim_ros.messages.conversions import cloud, cloud_fields, stamp_ns, transform_to_pose_mm, scatter
+from knee_sim_ros.parameters.pipeline import surface_topic
+from knee_sim_ros.nodes.replay_node import ReplayNode
+from knee_sim_ros.nodes.wear_node import STATE_FILE, WearNode
+from knee_wear_core.run import pipeline
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.errors import InputError
-from knee_wear_core.simulation import STATE_FIELDS, WearState
-from knee_wear_core.worn import worn_mesh
+from knee_wear_core.joint.simulation import STATE_FIELDS, WearState
+from knee_wear_core.wear.worn import worn_mesh
 
 REPO = Path(__file__).resolve().parents[1]
 BAGS = REPO / 'bags'
@@ -440,7 +440,7 @@ def test_a_cycle_that_comes_before_the_experiment_metadata_waits_for_it():
 
     from std_msgs.msg import String
 
-    from knee_sim_ros.experiment import EXPERIMENT_TOPIC, LATCHED
+    from knee_sim_ros.nodes.experiment import EXPERIMENT_TOPIC, LATCHED
     config = {'grid_per_compartment': 12, 'frames_per_cycle': 3}
     with ros_context() as (context, executor, nodes):
         wear, talker, publisher = wear_node_and_cloud_publisher(context, executor, nodes, config)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from knee_wear_core.errors import InputError
-from knee_wear_core.geometry import PatellofemoralDesign, facet_profile, patella_pose, pf_patella, pf_trochlea
+from knee_wear_core.experiments.designs import (PatellofemoralDesign, facet_profile, patella_pose, pf_patella, pf_trochlea)
 
 DESIGN = PatellofemoralDesign()
 

@@ -13,7 +13,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from knee_sim_ros.replay_node import ReplayNode
+from knee_sim_ros.nodes.replay_node import ReplayNode
 from knee_wear_core.bagio import BagWriter, open_bag
 
 FIXTURES = Path(__file__).parent / 'fixtures' / 'rosbag2'
@@ -244,7 +244,7 @@ def test_real_rosbag2_fixtures_replay_byte_for_byte(name):
         listener = Node('fixture_listener', context=context)
         nodes.extend([replay, listener])
         got = {t: [] for t in played}
-        from knee_sim_ros.ros_types import message_class
+        from knee_sim_ros.messages.ros_types import message_class
         for topic in played:
             cls = message_class(bag.channel(topic).type)
             listener.create_subscription(cls, topic, lambda d, t=topic: got[t].append(bytes(d)),

@@ -3,17 +3,17 @@ import numpy as np
 import pytest
 from shapes import flat_layer
 
-from knee_wear_core.contact import ContactPair
-from knee_wear_core.creep import creep_depth_mm
-from knee_wear_core.crossing import CrossShearWearLaw, crossing, wang_factor
-from knee_wear_core.cycle import Cycle
-from knee_wear_core.elements import triangle_elements
-from knee_wear_core.geometry import orient_towards
-from knee_wear_core.heat import STANDARD_CONDITION, HeatCondition, _Kernel, heat_flux_w_m2, temperature_rise
-from knee_wear_core.joint import Joint, WearSurface
-from knee_wear_core.kinematics import frame_durations_s, pose_rates, sliding_velocity
-from knee_wear_core.pressure import Material
-from knee_wear_core.simulation import accumulate_cycle, apply_step, initial_state, simulate
+from knee_wear_core.contact.pair import ContactPair
+from knee_wear_core.wear.creep import creep_depth_mm
+from knee_wear_core.wear.crossing import CrossShearWearLaw, crossing, wang_factor
+from knee_wear_core.wear.cycle import Cycle
+from knee_wear_core.contact.elements import triangle_elements
+from knee_wear_core.geometry.surfaces import orient_towards
+from knee_wear_core.wear.heat import STANDARD_CONDITION, HeatCondition, _Kernel, heat_flux_w_m2, temperature_rise
+from knee_wear_core.joint.model import Joint, WearSurface
+from knee_wear_core.wear.sliding_velocity import frame_durations_s, pose_rates, sliding_velocity
+from knee_wear_core.contact.pressure import Material
+from knee_wear_core.joint.simulation import accumulate_cycle, apply_step, initial_state, simulate
 
 K = 2.5e-5
 MATERIAL = Material(10.0, 0.3)

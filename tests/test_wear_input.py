@@ -3,13 +3,12 @@ import numpy as np
 import pytest
 from test_wear_closed_form import UNEVEN, pin_on_plate, sliding_cycle
 
-from knee_wear_core.crossing import CrossShearWearLaw
-from knee_wear_core.cycle import Cycle, Frame
+from knee_wear_core.wear.crossing import CrossShearWearLaw
+from knee_wear_core.wear.cycle import Cycle, Frame
 from knee_wear_core.errors import InputError
-from knee_wear_core.joint import WearSurface
-from knee_wear_core.simulation import (CycleDamage, SurfaceCycleDamage, WearState, accumulate_cycle, apply_step,
-                                       initial_state, mix, simulate)
-from knee_wear_core.wear import archard_depth_mm, check_pressures
+from knee_wear_core.joint.model import WearSurface
+from knee_wear_core.joint.simulation import (CycleDamage, SurfaceCycleDamage, WearState, accumulate_cycle, apply_step, initial_state, mix, simulate)
+from knee_wear_core.wear.archard import archard_depth_mm, check_pressures
 
 
 def poses(count):

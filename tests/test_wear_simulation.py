@@ -5,14 +5,14 @@ import trimesh
 from shapes import flat_layer
 from test_wear_closed_form import D_MM, K, MATERIAL, SPEED_MM_S, THICKNESS_MM, UNEVEN, pin_on_plate, sliding_cycle
 
-from knee_wear_core.crossing import CrossShearWearLaw
-from knee_wear_core.cycle import Cycle
-from knee_wear_core.elements import triangle_elements
-from knee_wear_core.geometry import orient_towards
-from knee_wear_core.joint import SurfaceFrames, two_layer_joint
-from knee_wear_core.kinematics import sliding_velocity
-from knee_wear_core.simulation import WearState, accumulate_cycle, apply_step, initial_state, mix, simulate
-from knee_wear_core.worn import export_worn, summarise_damage, surface_report, worn_mesh
+from knee_wear_core.wear.crossing import CrossShearWearLaw
+from knee_wear_core.wear.cycle import Cycle
+from knee_wear_core.contact.elements import triangle_elements
+from knee_wear_core.geometry.surfaces import orient_towards
+from knee_wear_core.joint.model import SurfaceFrames, two_layer_joint
+from knee_wear_core.wear.sliding_velocity import sliding_velocity
+from knee_wear_core.joint.simulation import WearState, accumulate_cycle, apply_step, initial_state, mix, simulate
+from knee_wear_core.wear.worn import export_worn, summarise_damage, surface_report, worn_mesh
 
 
 def test_step_by_step_equals_simulate():
@@ -126,9 +126,9 @@ def test_damage_summary_by_hand():
 def test_the_sums_over_loaded_entries_equal_the_dense_formulas():
     """accumulate_surface sums only where p > 0; the dense Archard and creep sums of wear.py over
     every frame and element must give the same numbers (zeros add nothing)."""
-    from knee_wear_core.creep import SECONDS_PER_MINUTE
-    from knee_wear_core.kinematics import frame_durations_s
-    from knee_wear_core.wear import archard_depth_mm, sliding_distance_m
+    from knee_wear_core.wear.creep import SECONDS_PER_MINUTE
+    from knee_wear_core.wear.sliding_velocity import frame_durations_s
+    from knee_wear_core.wear.archard import archard_depth_mm, sliding_distance_m
     joint = pin_on_plate()
     surface = joint.surfaces[0]
     n, frames = len(surface.elements), 40

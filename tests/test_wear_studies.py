@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from knee_wear_core.errors import InputError
-from knee_wear_core.experiments import jam_patellofemoral
-from knee_wear_core.geometry import PatellofemoralDesign, patella_pose
-from knee_wear_core.profiles import dm_gait_cycle, pf_gait_cycle
-from knee_wear_core.simulation import apply_step, simulate
-from knee_wear_core.studies import dm_joint, pf_joint, pf_static_split
-from knee_wear_core.transforms import invert
-from knee_wear_core.worn import surface_report
+from knee_wear_core.experiments.bags import jam_patellofemoral
+from knee_wear_core.experiments.designs import PatellofemoralDesign, patella_pose
+from knee_wear_core.experiments.profiles import dm_gait_cycle, pf_gait_cycle
+from knee_wear_core.joint.simulation import apply_step, simulate
+from knee_wear_core.experiments.studies import dm_joint, pf_joint, pf_static_split
+from knee_wear_core.geometry.transforms import invert
+from knee_wear_core.wear.worn import surface_report
 
 PF_CYCLES = 375_000
 BODY_WEIGHT_N = 69.98 * 9.80665

@@ -24,9 +24,9 @@ setup(
     entry_points={
         'console_scripts': [
             'knee-sim = knee_sim_ros.cli:console_main',
-            'replay_node = knee_sim_ros.replay_node:main',
-            'contact_node = knee_sim_ros.contact_node:main',
-            'wear_node = knee_sim_ros.wear_node:main',
+            'replay_node = knee_sim_ros.nodes.replay_node:main',
+            'contact_node = knee_sim_ros.nodes.contact_node:main',
+            'wear_node = knee_sim_ros.nodes.wear_node:main',
         ],
     },
 )

@@ -29,7 +29,7 @@ def run(args) -> int:
 def _make(args) -> int:
     from knee_wear_core.bagio import open_bag
     from knee_wear_core.bagio.info import format_size
-    from knee_wear_core.experiments import make_bags
+    from knee_wear_core.experiments.bags import make_bags
     for path in make_bags(args.out, args.only):
         bag = open_bag(path)
         print(f'wrote {path}: {bag.message_count} messages, {format_size(bag.size_bytes)}')

@@ -43,7 +43,7 @@ def _thickness_options(parser, prefix: str, what: str, required: bool) -> None:
 def run(args) -> int:
     import json
 
-    from knee_wear_core.static_solve import StaticCase, solve_static
+    from knee_wear_core.contact.static_solve import StaticCase, solve_static
     case = StaticCase(
         casting=args.casting, target=args.target, modulus_mpa=args.modulus_mpa, poisson=args.poisson,
         thickness=_thickness_source(args, ''), target_thickness=_thickness_source(args, 'target_'),

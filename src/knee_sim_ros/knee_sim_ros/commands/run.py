@@ -27,14 +27,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     import time
     start = time.perf_counter()
-    from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.run import pipeline  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.experiments import studies  # noqa: F401
     from knee_wear_core.errors import require
-    from knee_wear_core.report import start_pictures, write_outputs
+    from knee_wear_core.run.report import start_pictures, write_outputs
 
     from .workers import EarlyPool
     with EarlyPool(args) as early:  # after those imports, before rclpy's: forked, the workers share them
-        from ..entry import freeze_heap
-        from ..progress import Progress
+        from ..nodes.entry import freeze_heap
+        from .progress import Progress
         from .setup import prepare
         job = prepare(args)
         job.bag = job.bag.held()  # read once: the cycles are counted, then the replay holds every message
@@ -101,10 +102,10 @@ class Graph:
         import rclpy
         from rclpy.experimental import EventsExecutor
 
-        from ..contact_node import ContactNode
-        from ..recorder import OutputRecorder
-        from ..wear_node import WearNode
-        from ..rosgraph_params import as_parameters, output_topics
+        from ..nodes.contact_node import ContactNode
+        from .recorder import OutputRecorder
+        from ..nodes.wear_node import WearNode
+        from ..parameters.rosgraph import as_parameters, output_topics
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.executor = EventsExecutor(context=self.context)
@@ -126,13 +127,13 @@ class Graph:
                                                  sizes, **self.quiet))
         self.out = job.out
         self.curves = None
-        from knee_wear_core import pipeline
+        from knee_wear_core.run import pipeline
         self.streams = set(pipeline.topics(job.config))
 
     def add_replay(self, rate: float, loops: int) -> None:
         """The replay, paused until every publisher of the graph has its readers (spin starts it)."""
-        from ..replay_node import ReplayNode
-        from ..rosgraph_params import as_parameters
+        from ..nodes.replay_node import ReplayNode
+        from ..parameters.rosgraph import as_parameters
         job = self.job
         replay = {**job.node_parameters['replay_node'], 'bag': str(job.bag.path), 'rate': float(rate),
                   'loop': loops > 1, 'loops': int(loops), 'start_paused': True,

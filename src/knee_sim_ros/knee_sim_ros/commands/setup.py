@@ -2,12 +2,12 @@
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from knee_wear_core import pipeline
+from knee_wear_core.run import pipeline
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.errors import InputError
 
-from .. import params_file
-from ..defaults import DEFAULT_BAG, shipped
+from ..parameters import files as params_file
+from ..parameters.defaults import DEFAULT_BAG, shipped
 
 CONFIG_BY_GEOMETRY = {'dm': 'dm_tkr.yaml', 'patellofemoral': 'patellofemoral.yaml'}
 

@@ -20,13 +20,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     import time
     start = time.perf_counter()
-    from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
-    from knee_wear_core.report import write_outputs
+    from knee_wear_core.run import pipeline  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.experiments import studies  # noqa: F401
+    from knee_wear_core.run.report import write_outputs
 
     from .workers import EarlyPool
     with EarlyPool(args) as early:  # after those imports: forked, the workers share them
-        from ..entry import freeze_heap
-        from ..progress import Progress
+        from ..nodes.entry import freeze_heap
+        from .progress import Progress
         from .setup import prepare
         job = prepare(args)
         pool = early.match(job.config)

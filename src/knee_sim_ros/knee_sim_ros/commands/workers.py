@@ -1,7 +1,7 @@
 """The contact worker processes of `knee-sim run` and `simulate`, started early.
 
 The commands make them right after importing the engines and before anything starts a thread:
-forked then (knee_wear_core.parallel.start_method), the workers begin with the engines imported
+forked then (knee_wear_core.run.parallel.start_method), the workers begin with the engines imported
 and build their joint while the command sets up, so they are warm by the first cycle.
 """
 
@@ -10,7 +10,7 @@ class EarlyPool:
     """with EarlyPool(args) as early: ... pool = early.match(config) ...: closed at the end."""
 
     def __init__(self, args):
-        from knee_wear_core.parallel import DEFAULT_WORKERS, MAX_WORKERS, ContactPool
+        from knee_wear_core.run.parallel import DEFAULT_WORKERS, MAX_WORKERS, ContactPool
         workers = DEFAULT_WORKERS  # --set contact_workers=N (the last one) overrides it
         for item in args.set:
             name, _, text = item.partition('=')
@@ -23,11 +23,11 @@ class EarlyPool:
         """This pool if the config wants as many workers (a params file may want another)."""
         wanted = config.contact_workers
         if (self.pool.workers if self.pool else 0) != wanted:
-            from knee_wear_core.pipeline import contact_pool
+            from knee_wear_core.run.pipeline import contact_pool
             self.close()
             self.pool = contact_pool(config)
         elif self.pool is not None:
-            from knee_wear_core.pipeline import joint_recipe
+            from knee_wear_core.run.pipeline import joint_recipe
             self.pool.warm(joint_recipe(config))
         return self.pool
 

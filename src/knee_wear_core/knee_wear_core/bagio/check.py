@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import require
-from ..samples import stamp_ns
+from .samples import stamp_ns
 from .contract import ACTUATORS, CHANNELS, POSE_UNIT_KEYS, SI_UNITS, TOPIC_TYPES
 
 QUATERNION_NORM_TOLERANCE = 1e-3
@@ -37,7 +37,7 @@ class PoseSeries:
 
     def matrices_mm(self) -> np.ndarray:
         """(N, 4, 4) poses in millimetres, the core's unit."""
-        from ..transforms import quaternion_to_matrix
+        from ..geometry.transforms import quaternion_to_matrix
         poses = np.tile(np.eye(4), (len(self.times_ns), 1, 1))
         poses[:, :3, :3] = [quaternion_to_matrix(*q) for q in self.quaternion_xyzw]
         poses[:, :3, 3] = self.translation_m * 1000.0

@@ -1,0 +1,311 @@
+"""contact_node: recorded streams in, per-element contact pressures out, one analysed cycle at a time.
+
+Subscribes to the pose stream (fluoroscopy) and/or the actuator channels, pairs them by
+header.stamp in knee_wear_core.bagio.framing, and for each cycle of frames_per_cycle frames runs the
+contact engine on every wearing surface (knee_wear_core.run.pipeline). Publishes per frame and
+surface: the elements as PointCloud2 (x, y, z in m; pressure in Pa; sliding velocity in m/s, its
+components; area in m^2), a DiagnosticArray summary and a WrenchStamped of the contact force, and
+the solved pose (load mode). In progressive mode cycle c waits for the wear node's damage after
+step c, so the worn geometry feeds back into contact exactly as in `knee-sim simulate`.
+"""
+import queue
+import threading
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import TransformStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState, PointCloud2
+
+from knee_wear_core.run import pipeline
+from knee_wear_core.errors import InputError
+from knee_wear_core.bagio.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
+
+from ..messages.conversions import checked_fields, pose_mm_to_transform_cdr
+from ..messages.fast_cdr import JointStateReader, RawCloud, cloud_cdr, diagnostic_array_cdr, wrench_cdr
+from .experiment import LATCHED, ExperimentListener
+from ..parameters.pipeline import declare_pipeline, surface_topic
+
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+OUTPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+MM, MPA = 1e-3, 1e6
+OK = DiagnosticStatus.OK[0]   # byte constant
+ACTUATOR_BATCH = 100      # actuator samples read together at most (1 kHz streams: one by one costs 4 times as much)
+ACTUATOR_WAIT_S = 0.005   # and read at the latest this long after they came
+ELEMENT_FIELDS = ['x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
+                  'sliding_velocity_z', 'area', 'index', 'cycle']   # docs/streams.md; SI
+
+
+class ContactNode(Node):
+    def __init__(self, pool=None, **kwargs):
+        """pool: in-process use, a ContactPool of contact_workers workers the caller owns."""
+        super().__init__('contact_node', **kwargs)
+        self.config = declare_pipeline(self)
+        self._own_pool = pool is None
+        # contact in worker processes, not under our GIL; they start up while this joint is built
+        self._pool = pipeline.contact_pool(self.config) if pool is None else pool
+        self.joint = pipeline.build_joint(self.config)
+        self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
+        self.frames_out = 0
+        self.received = {}                 # topic -> stream samples received
+        self.cycles_out = 0
+        self.cycles_framed = 0             # cycles put to analysis (knee-sim run paces its replay by them)
+        self.idle = threading.Event()
+        self.idle.set()
+        self._pending = []                 # samples that came before the experiment metadata
+        self._framer = None
+        self._cycles = queue.Queue()
+        self._damage = {}                  # surface -> (step, wear_mm, creep_mm)
+        self._damage_changed = threading.Condition()
+        self._published = {}               # step -> cycle results, to republish for a restarted wear node
+        self._deferred = None              # (analysis, contact) whose resultants are not out yet
+        self._between_cycles = False       # a cycle is solved and the next not yet begun (between_cycles)
+        self._stop = False
+        self._make_publishers()
+        self.experiment = ExperimentListener(self, self._start_framing)
+        if self.config.pose_source == 'fluoroscopy':
+            self.create_subscription(TransformStamped, self.config.preset.pose_topic, self._on_pose, STREAM_QOS)
+        self._joint_state = JointStateReader()
+        self._actuator_samples = []        # raw, not yet read (_read_actuators)
+        self.create_subscription(JointState, pipeline.ACTUATOR_TOPIC, self._on_actuators, STREAM_QOS, raw=True)
+        self.create_timer(ACTUATOR_WAIT_S, self._read_actuators)
+        for surface in self.joint.surfaces:
+            self.create_subscription(PointCloud2, surface_topic(surface.name, 'damage', 'wear'),
+                                     lambda data, name=surface.name: self._on_damage(name, data), LATCHED, raw=True)
+        self._worker = threading.Thread(target=self._work, name='contact', daemon=True)
+        self._worker.start()
+
+    def _make_publishers(self):
+        self.pub = {}
+        for surface in self.joint.surfaces:
+            name = surface.name
+            self.pub[name] = {
+                'elements': self.create_publisher(PointCloud2, surface_topic(name, 'elements'), OUTPUT_QOS),
+                'summary': self.create_publisher(DiagnosticArray, surface_topic(name, 'summary'), OUTPUT_QOS),
+                'wrench': self.create_publisher(WrenchStamped, surface_topic(name, 'wrench'), OUTPUT_QOS)}
+        self.pose_pub = self.create_publisher(TransformStamped, '/knee_sim/contact/solved_pose', OUTPUT_QOS)
+
+    # ------------------------------------------------------------ streams in (executor thread)
+
+    def _start_framing(self, metadata: dict) -> None:
+        try:
+            self._framer = pipeline.make_framer(self.config, metadata)
+        except InputError as error:
+            self.get_logger().error(str(error))
+            return
+        for kind, t, value in self._pending:
+            self._feed(kind, t, value)
+        self._pending.clear()
+
+    def _count(self, topic: str) -> None:
+        self.received[topic] = self.received.get(topic, 0) + 1
+
+    def _on_pose(self, msg: TransformStamped) -> None:
+        self._count(self.config.preset.pose_topic)
+        tr, q = msg.transform.translation, msg.transform.rotation
+        self._feed('pose', stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
+                   pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
+
+    def _on_actuators(self, data: bytes) -> None:
+        """Taken raw and read in batches (ACTUATOR_BATCH, or after ACTUATOR_WAIT_S): at 1 kHz,
+        rclpy's message objects cost twice what the channels need, and reading samples one by
+        one four times what reading a batch of them does."""
+        self._count(pipeline.ACTUATOR_TOPIC)
+        self._actuator_samples.append(data)
+        if len(self._actuator_samples) >= ACTUATOR_BATCH:
+            self._read_actuators()
+
+    def _read_actuators(self) -> None:
+        samples, self._actuator_samples = self._actuator_samples, []
+        if not samples:
+            return
+        try:
+            runs = self._joint_state.many(samples)
+        except InputError:
+            runs = None   # one sample is bad: read them one by one, and refuse only that one
+        if runs is None:
+            for data in samples:
+                try:
+                    t_ns, names, positions, efforts = self._joint_state(data)
+                except InputError as error:
+                    self.get_logger().error(f'actuator sample refused: {error}')
+                    continue
+                self._feed('actuators', t_ns, actuator_channels(names, positions, efforts))
+            return
+        for stamps, names, positions, efforts in runs:
+            names = tuple(map(str, names))
+            for t_ns, row in zip(stamps.tolist(), actuator_values(len(names), positions, efforts).tolist()):
+                self._feed('actuators', t_ns, dict(zip(names, row)))
+
+    def _feed(self, kind: str, t_ns: int, value) -> None:
+        if self._framer is None:
+            self._pending.append((kind, t_ns, value))
+            return
+        try:
+            cycles = self._framer.add_pose(t_ns, value) if kind == 'pose' else self._framer.add_actuators(t_ns, value)
+        except InputError as error:
+            self.get_logger().error(f'stream sample at {t_ns} ns refused: {error}')
+            return
+        for cycle in cycles:
+            if cycle.index < self.config.step_count:
+                self.idle.clear()
+                self.cycles_framed += 1
+                self._cycles.put(cycle)
+
+    def _on_damage(self, name: str, data: bytes) -> None:
+        try:
+            fields = checked_fields(RawCloud(data), ('step', 'wear_depth', 'creep'), self._sizes[name])
+        except InputError as error:
+            self.get_logger().error(f'{name}: damage cloud refused: {error}')
+            return
+        step = int(fields['step'][0]) if len(fields['step']) else 0
+        with self._damage_changed:
+            self._damage[name] = (step, fields['wear_depth'] / MM, fields['creep'] / MM)
+            self._damage_changed.notify_all()
+        if step in self._published and all(self._damage.get(s.name, (-1,))[0] == step for s in self.joint.surfaces):
+            self.get_logger().info(f'wear node restarted at step {step}: publishing cycle {step} again')
+            self._publish_cycle(*self._published[step])
+
+    # ------------------------------------------------------------ contact (worker thread)
+
+    def _work(self) -> None:
+        while not self._stop:
+            try:
+                analysis = self._cycles.get(timeout=0.1)
+            except queue.Empty:
+                if self._cycles.empty():
+                    self.idle.set()
+                continue
+            if analysis is None:  # stop()
+                return
+            if not self._wait_for_damage(analysis.index):
+                return
+            try:
+                self._analyse(analysis)
+            except InputError as error:
+                self.get_logger().error(f'cycle {analysis.index}: {error}')
+            except Exception:  # SIGINT shuts the context down before stop() can end this thread
+                if self._stop or not self.context.ok():
+                    return
+                raise
+
+    def _wait_for_damage(self, step: int) -> bool:
+        """Progressive: cycle c runs on the geometry worn by c steps (none for c = 0)."""
+        with self._damage_changed:
+            while not self._stop:
+                if step == 0 or all(self._damage.get(s.name, (-1,))[0] >= step for s in self.joint.surfaces):
+                    break
+                self._damage_changed.wait(0.1)
+            if self._stop:
+                return False
+            if step > 0:
+                self.joint.set_damage({name: (wear, creep) for name, (_, wear, creep) in self._damage.items()})
+        return True
+
+    def _analyse(self, analysis) -> None:
+        """The element clouds first, as the wear node's next step waits for them; the summaries,
+        wrenches and poses of a cycle go out while the workers solve the next one."""
+        cycle = pipeline.analysis_to_cycle(self.config, analysis)
+        finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool)
+        self._between_cycles = False
+        if analysis.index == 0:  # while the workers solve: a process's first log line costs 70 ms
+            self.get_logger().info(f'first cycle framed: solving {len(cycle)} frames of '
+                                   f'{", ".join(s.name for s in self.joint.surfaces)}')
+        self._publish_deferred()
+        contact = finish()
+        self._between_cycles = True
+        self._published[analysis.index] = (analysis, contact)
+        self._published.pop(analysis.index - 2, None)
+        self._publish_clouds(analysis, contact)
+        self._deferred = (analysis, contact)
+        if self._cycles.empty():
+            self._publish_deferred()
+        self.cycles_out += 1
+
+    def between_cycles(self) -> bool:
+        """A cycle's results are going out and the next cycle, framed already, waits for the damage
+        they bring back: the sequence no worker can help with (in-process replays hold meanwhile)."""
+        return self._between_cycles and not self._cycles.empty()
+
+    def _publish_deferred(self) -> None:
+        if self._deferred is not None:
+            self._publish_resultants(*self._deferred)
+            self._deferred = None
+
+    def _publish_cycle(self, analysis, contact) -> None:
+        self._publish_clouds(analysis, contact)
+        self._publish_resultants(analysis, contact)
+
+    def _publish_clouds(self, analysis, contact) -> None:
+        columns = {s.name: element_columns(s.elements, contact[s.name], analysis.index) for s in self.joint.surfaces}
+        for i, t_ns in enumerate(analysis.times_ns):
+            for surface in self.joint.surfaces:
+                edges, data = columns[surface.name]
+                self.pub[surface.name]['elements'].publish(
+                    cloud_cdr(surface.name, int(t_ns), ELEMENT_FIELDS, data[edges[i]:edges[i + 1]]))
+
+    def _publish_resultants(self, analysis, contact) -> None:
+        parent, child = self.config.preset.frames
+        for i, t_ns in enumerate(analysis.times_ns):
+            for surface in self.joint.surfaces:
+                self._publish_summary(surface, contact[surface.name], i, int(t_ns))
+            result = contact[self.joint.primary.name].results[i]
+            self.pose_pub.publish(pose_mm_to_transform_cdr(result.pose, parent, child, int(t_ns)))
+            self.frames_out += 1
+
+    def _publish_summary(self, surface, contact, i: int, t_ns: int) -> None:
+        publishers = self.pub[surface.name]
+        result = contact.results[i]
+        publishers['summary'].publish(diagnostic_array_cdr(surface.name, t_ns, summary_statuses(surface.name, result, i)))
+        publishers['wrench'].publish(wrench_cdr(surface.name, t_ns, result.summary.force_n,
+                                                result.summary.moment_nmm * MM))
+
+    def stop(self):
+        self._stop = True
+        self._cycles.put(None)  # wakes the worker thread now rather than at its next poll
+        with self._damage_changed:
+            self._damage_changed.notify_all()
+        self._worker.join(timeout=5)
+        if self._pool is not None and self._own_pool:
+            self._pool.close()
+        self._pool = None
+
+
+def element_columns(elements, contact, cycle: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cycle's element clouds, all frames at once: (edges (F + 1,), data (entries, fields));
+    frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order,
+    the columns of ELEMENT_FIELDS in SI. All that wear needs, and what RViz should colour."""
+    pressure = contact.frames.pressure_mpa
+    frame, rows = np.nonzero(pressure > 0)
+    velocity = contact.sliding_velocity_mm_s[frame, rows] * MM
+    data = np.empty((len(rows), len(ELEMENT_FIELDS)))
+    data[:, 0:3] = elements.centres_mm[rows] * MM
+    data[:, 3] = pressure[frame, rows] * MPA
+    data[:, 4] = np.linalg.norm(velocity, axis=1)
+    data[:, 5:8] = velocity
+    data[:, 8] = elements.areas_mm2[rows] * MM * MM
+    data[:, 9], data[:, 10] = rows, cycle
+    edges = np.concatenate([[0], np.cumsum(np.bincount(frame, minlength=len(pressure)))])
+    return edges, data
+
+
+def summary_statuses(name: str, result, frame: int) -> list:
+    """The summary's DiagnosticStatus entries (fast_cdr.diagnostic_array_cdr), one per surface and
+    compartment: force (N), moment (N m), area (m^2), peak and mean (Pa), COP (m)."""
+    statuses = []
+    for group, s in {'total': result.summary, **result.compartments}.items():
+        values = {'frame': frame, 'total_force_n': s.total_force_n, 'contact_area_m2': s.contact_area_mm2 * 1e-6,
+                  'peak_pressure_pa': s.peak_pressure_mpa * MPA, 'mean_pressure_pa': s.mean_pressure_mpa * MPA,
+                  'elements_in_contact': s.elements_in_contact}
+        values.update({f'force_{a}_n': float(v) for a, v in zip('xyz', s.force_n)})
+        values.update({f'moment_{a}_nm': float(v) * MM for a, v in zip('xyz', s.moment_nmm)})
+        values.update({f'cop_{a}_m': float(v) * MM for a, v in zip('xyz', s.cop_mm)})
+        statuses.append((OK, f'{name}/{group}', 'contact' if s.total_force_n > 0 else 'no contact', name,
+                         [(key, repr(float(value))) for key, value in values.items()]))
+    return statuses
+
+
+def main(args=None):
+    from .entry import run_node
+    return run_node(ContactNode, args)

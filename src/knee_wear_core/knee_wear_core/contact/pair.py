@@ -1,0 +1,438 @@
+"""One contact frame: interpenetration, pressure per element, resultants, and load-mode equilibrium.
+
+A ContactPair holds the casting surface's elements (which receive the pressure map) and the
+target surface (rigid, or a second layer for the lumped two-layer law of seed 000 section 2.2).
+Poses are the target frame in the casting frame (4x4, mm).
+"""
+import weakref
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .elements import ContactElements
+from ..errors import InputError, require
+from ..geometry.surfaces import COMPARTMENT_NAMES, Surface
+from .pressure import LAWS, Material, pressure_mpa, saturated
+from .clearance import CLEARANCE_MM, predict
+from .raycast import ENGINES, Probe, make_engine, probe, recast
+from ..geometry.transforms import axis_angle_matrix, homogeneous
+
+FREE_DOFS = ('si', 'vv', 'ml')
+
+
+@dataclass
+class TargetLayer:
+    """Thickness and damage of a deformable target, per target triangle (mm)."""
+
+    thickness_mm: np.ndarray
+    damage_mm: np.ndarray
+
+
+@dataclass
+class Summary:
+    """Resultants of a set of elements (the whole surface or one compartment)."""
+
+    total_force_n: float
+    force_n: np.ndarray          # contact force the casting exerts on the target, casting frame
+    moment_nmm: np.ndarray       # about the casting origin
+    contact_area_mm2: float
+    peak_pressure_mpa: float
+    mean_pressure_mpa: float
+    cop_mm: np.ndarray
+    elements_in_contact: int
+
+    def as_dict(self) -> dict:
+        return {
+            'total_force_n': self.total_force_n,
+            'contact_area_mm2': self.contact_area_mm2,
+            'peak_pressure_mpa': self.peak_pressure_mpa,
+            'mean_pressure_mpa': self.mean_pressure_mpa,
+            'cop_mm': [float(c) for c in self.cop_mm],
+            'elements_in_contact': self.elements_in_contact,
+        }
+
+
+@dataclass
+class FrameResult:
+    pose: np.ndarray
+    pressure_mpa: np.ndarray
+    interpenetration_mm: np.ndarray
+    target_face: np.ndarray
+    target_points_mm: np.ndarray
+    summary: Summary
+    compartments: dict = field(default_factory=dict)
+    saturated_elements: int = 0
+    iterations: int = 0
+    free_dofs: np.ndarray | None = None
+    """Load mode: the solved free DOFs (si, vv, ml as requested; mm, rad) from the prescribed pose."""
+    load_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
+    rays: Probe | None = None
+    """Load mode: every element's last ray, where the next frame's solve starts from. Elements not
+    cast at this pose (provably clear of contact) keep their last ray's values in the arrays above."""
+
+    @property
+    def axial_force_n(self) -> float:
+        """Contact force component along the casting's mean normal (what load mode balances)."""
+        return float(self.summary.force_n @ self.load_axis)
+
+    def as_dict(self) -> dict:
+        out = dict(self.summary.as_dict(), axial_force_n=self.axial_force_n)
+        if self.compartments:
+            out['compartments'] = {name: dict(s.as_dict(), axial_force_n=float(s.force_n @ self.load_axis))
+                                   for name, s in self.compartments.items()}
+        return out
+
+
+def summarise(elements: ContactElements, pressure: np.ndarray, mask=None) -> Summary:
+    """Force, moment, area, peak and mean pressure and centre of pressure (seed 002)."""
+    touching = pressure > 0 if mask is None else (pressure > 0) & mask
+    return _summarise_rows(elements, pressure, np.flatnonzero(touching))
+
+
+def _summarise_rows(elements: ContactElements, pressure: np.ndarray, rows: np.ndarray) -> Summary:
+    p, area_each = pressure[rows], elements.areas_mm2[rows]
+    load = p * area_each
+    force = load @ elements.normals[rows]
+    moment = load @ elements.moment_arms[rows]
+    area = float(area_each.sum())
+    total = float(load.sum())
+    cop = load @ elements.centres_mm[rows] / total if total > 0 else np.full(3, np.nan)
+    return Summary(float(np.linalg.norm(force)), force, moment, area,
+                   float(p.max(initial=0.0)), total / area if area > 0 else 0.0, cop, len(rows))
+
+
+class ContactPair:
+    """Casting elements against one target surface, with a material and a pressure law."""
+
+    def __init__(self, casting: Surface, elements: ContactElements, target: Surface, material: Material,
+                 law: str = 'linear', target_layer: TargetLayer | None = None, engine: str = 'embree',
+                 reach_mm: float | None = None):
+        require(law in LAWS, f'pressure law must be one of {", ".join(LAWS)}, got {law!r}')
+        require(len(elements) > 0, f'surface {casting.name}: no contact elements')
+        self.casting, self.elements, self.target = casting, elements, target
+        self.material, self.law, self.target_layer = material, law, target_layer
+        require(engine in ENGINES, f'ray engine must be one of {", ".join(ENGINES)}, got {engine!r}')
+        self.engine_name, self._engine = engine, None
+        total = float(elements.thickness_mm.max())
+        if target_layer is not None:
+            require(len(target_layer.thickness_mm) == len(target.mesh.faces),
+                    f'surface {target.name}: target thickness needs one value per triangle')
+            total += float(target_layer.thickness_mm.max())
+        self.reach_mm = reach_mm if reach_mm is not None else 2.0 * total + 2.0
+        axis = elements.normals.T @ elements.areas_mm2
+        self.load_axis = axis / np.linalg.norm(axis)
+
+    @property
+    def engine(self):
+        """The ray engine, built on first use: a joint that only carries elements (the wear
+        node's, or one whose contact runs in worker processes) never pays for the BVH."""
+        if self._engine is None:
+            self._engine = make_engine(self.target.mesh, self.engine_name)
+        return self._engine
+
+    # ------------------------------------------------------------ kinematic mode
+
+    def layer(self, target_face: np.ndarray, rows=None) -> tuple[np.ndarray, np.ndarray]:
+        """Lumped thickness and damage: own values plus the target's at the hit triangle.
+
+        rows: only these elements (target_face then holds just their hits)."""
+        h = self.elements.thickness_mm if rows is None else self.elements.thickness_mm[rows]
+        delta = self.elements.damage_mm if rows is None else self.elements.damage_mm[rows]
+        h, delta = h.copy(), delta.copy()
+        if self.target_layer is not None:
+            hit = target_face >= 0
+            h[hit] += self.target_layer.thickness_mm[target_face[hit]]
+            delta[hit] += self.target_layer.damage_mm[target_face[hit]]
+        return h, delta
+
+    def evaluate(self, pose: np.ndarray) -> FrameResult:
+        """Kinematic mode: the whole pose is prescribed."""
+        check_pose(pose)
+        found = probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
+        h, delta = self.layer(found.target_face)
+        p, _ = pressure_mpa(self.law, self.material, found.interpenetration_mm, h, delta)
+        return self._result(pose, found, p, h, delta)
+
+    def _result(self, pose, found, p, h, delta, iterations=0) -> FrameResult:
+        e = self.elements
+        loaded = np.flatnonzero(p > 0)
+        summary = _summarise_rows(e, p, loaded)
+        compartments = {name: _summarise_rows(e, p, loaded[e.compartment_masks[code][loaded]])
+                        for code, name in COMPARTMENT_NAMES.items() if code in e.compartment_masks}
+        return FrameResult(pose, p, found.interpenetration_mm, found.target_face, found.target_points_mm.T,
+                           summary, compartments,
+                           int(saturated(self.law, found.interpenetration_mm, h, delta).sum()), iterations,
+                           load_axis=self.load_axis)
+
+    # ------------------------------------------------------------ load mode
+
+    def solve_load(self, pose: np.ndarray, axial_force_n: float, free=('si',), medial_fraction=None,
+                   tolerance: float = 1e-4, max_iterations: int = 60, start=None,
+                   rays: Probe | None = None) -> FrameResult:
+        """Load mode: the free DOFs balance the applied load, the others stay as prescribed.
+
+        si: translation along the casting's mean normal so the axial contact force equals the
+        applied axial force; vv: rotation about the antero-posterior axis so the medial
+        compartment carries medial_fraction of it (or, if None, zero varus-valgus moment);
+        ml: medial-lateral translation with zero applied medial-lateral force.
+        """
+        check_pose(pose)
+        require(np.isfinite(axial_force_n) and axial_force_n >= 0,
+                f'axial force must be finite and >= 0 N, got {axial_force_n}')
+        free = tuple(free)
+        unknown = set(free) - set(FREE_DOFS)
+        require(not unknown and 'si' in free, f'free DOFs must include si and be among {FREE_DOFS}, got {free}')
+        if 'vv' in free or 'ml' in free:
+            require(self.casting.medial_direction is not None,
+                    f'surface {self.casting.name}: vv and ml need a surface with medial and lateral compartments')
+        if medial_fraction is not None:
+            require(0 < medial_fraction < 1, f'medial fraction must lie in (0, 1), got {medial_fraction}')
+        solver = _LoadSolver(self, pose, axial_force_n, free, medial_fraction)
+        return solver.run(tolerance, max_iterations, start, rays)
+
+
+def check_pose(pose: np.ndarray) -> None:
+    pose = np.asarray(pose)
+    require(pose.shape == (4, 4), f'pose must be a 4x4 matrix, got shape {pose.shape}')
+    require(bool(np.all(np.isfinite(pose))), 'pose is not finite')
+
+
+class _LoadSolver:
+    """Newton iterations on a linearisation of d(q), re-cast at each new pose.
+
+    For a small rigid displacement u of the target at the hit point, the interpenetration along
+    the element normal n changes by -(m . u)/(m . n), m being the target normal there. Solving
+    the balance on that linear model costs no ray casts; a re-cast then corrects the model.
+    """
+
+    def __init__(self, pair: ContactPair, pose, force, free, medial_fraction):
+        self.pair, self.pose0, self.force = pair, np.asarray(pose, float), float(force)
+        self.free, self.medial_fraction = free, medial_fraction
+        self.__dict__.update(self._static(pair, free, medial_fraction))
+        self.targets = self.force * self.target_scales
+
+    _STATIC = weakref.WeakKeyDictionary()   # elements -> {(pair id, free, fraction): the arrays below}
+
+    @classmethod
+    def _static(cls, pair, free, medial_fraction) -> dict:
+        """What depends only on the elements and the free DOFs, computed once, not every frame."""
+        e = pair.elements
+        per_elements = cls._STATIC.setdefault(e, {})
+        key = (id(pair), pair.reach_mm, free, medial_fraction)
+        if key not in per_elements:
+            per_elements[key] = cls._compute_static(pair, free, medial_fraction)
+        return per_elements[key]
+
+    @staticmethod
+    def _compute_static(pair, free, medial_fraction) -> dict:
+        e, axis = pair.elements, pair.load_axis
+        out = {'axis': axis, 'centre': e.centres_mm.T @ e.areas_mm2 / e.areas_mm2.sum(),
+               'ray_origin_columns': np.ascontiguousarray(homogeneous(e.centres_mm - pair.reach_mm * e.normals).T),
+               'normal_columns': np.ascontiguousarray(e.normals.T), 'medial_mask': e.compartment == 1,
+               'compartments': [e.compartment == code for code in np.unique(e.compartment)],
+               'axial_weight': e.areas_mm2 * (e.normals @ axis), 'ml_weight': None}
+        medial = pair.casting.medial_direction
+        if medial is not None:
+            medial = medial - (medial @ axis) * axis
+            medial /= np.linalg.norm(medial)
+            out.update(ml_axis=medial, ap_axis=np.cross(medial, axis), ml_weight=e.areas_mm2 * (e.normals @ medial))
+        columns, scales = [out['axial_weight']], [1.0]   # targets: the force times these
+        if 'vv' in free:
+            if medial_fraction is not None:
+                columns.append(np.where(out['medial_mask'], out['axial_weight'], 0.0))
+                scales.append(medial_fraction)      # the medial compartment's share of the force
+            else:
+                arm = np.cross(e.centres_mm - out['centre'], e.normals) @ out['ap_axis']
+                columns.append(e.areas_mm2 * arm)
+                scales.append(0.0)
+        if 'ml' in free:
+            columns.append(out['ml_weight'])
+            scales.append(0.0)
+        out.update(weights=np.stack(columns, axis=1), target_scales=np.array(scales))
+        return out
+
+    def pose_at(self, q: np.ndarray) -> np.ndarray:
+        values = dict(zip(self.free, q))
+        rotation = axis_angle_matrix(self.ap_axis, values['vv']) if 'vv' in values else np.eye(3)
+        shift = np.eye(4)
+        shift[:3, :3] = rotation
+        shift[:3, 3] = self.centre - rotation @ self.centre + values['si'] * self.axis
+        if 'ml' in values:
+            shift[:3, 3] += values['ml'] * self.ml_axis
+        return shift @ self.pose0
+
+    def jacobian(self, target_normals, hit, rows) -> np.ndarray:
+        """d(interpenetration)/dq of the elements `rows` (their target normals, casting frame), zero
+        where the ray found no target."""
+        e = self.pair.elements
+        m, normals, centres = target_normals, e.normals[rows], e.centres_mm[rows]
+        mn = np.where(hit, np.einsum('ij,ij->i', m, normals), -1.0)
+        columns = []
+        for dof in self.free:
+            if dof == 'si':
+                u = np.broadcast_to(self.axis, centres.shape)
+            elif dof == 'ml':
+                u = np.broadcast_to(self.ml_axis, centres.shape)
+            else:
+                u = np.cross(self.ap_axis, centres - self.centre)
+            columns.append(np.where(hit, -np.einsum('ij,ij->i', m, u) / mn, 0.0))
+        return np.stack(columns, axis=1)
+
+    def scale(self) -> np.ndarray:
+        return np.array([max(self.force, 1.0)] * len(self.free))
+
+    def run(self, tolerance, max_iterations, start=None, rays=None) -> FrameResult:
+        """start: free DOFs to begin from (the previous frame's, which are usually close).
+
+        rays: the previous frame's rays. With them, each cast covers only the elements whose
+        interpenetration bound (knee_wear_core.contact.clearance) comes within CLEARANCE_MM of contact;
+        without them, the first cast covers every element. Only elements cast and near contact
+        form the linear model.
+        """
+        pair = self.pair
+        q = np.zeros(len(self.free)) if start is None else np.asarray(start, float).copy()
+        require(q.shape == (len(self.free),), f'load-mode start needs {len(self.free)} values, got {q.shape}')
+        found = None if rays is None else rays.copy()
+        for iteration in range(1, max_iterations + 1):
+            pose = self.pose_at(q)
+            found, rows = self._cast(pose, found)
+            d0 = found.interpenetration_mm[rows]
+            h, delta = pair.layer(found.target_face[rows], rows)
+            p, _ = pressure_mpa(pair.law, pair.material, d0, h, delta)
+            r = p @ self.weights[rows] - self.targets
+            if np.all(np.abs(r) <= tolerance * self.scale()):
+                return self._finish(q, found, rows, p, iteration)
+            jac = self.jacobian((pose[:3, :3] @ found.target_normals_local[:, rows]).T, found.hit[rows], rows)
+            q = q + self._trust(self._linear_step(d0, jac, h, delta, rows))
+        raise InputError(f'load mode did not balance {self.force:.6g} N within {max_iterations} iterations '
+                         f'(residuals {r.tolist()}); the free DOFs {self.free} cannot carry this load at this pose')
+
+    def _predict(self, pose, last):
+        return predict(last, self.normal_columns, self.ray_origin_columns, pose, self.pair.reach_mm)
+
+    def _finish(self, q, found, rows, p_rows, iteration) -> FrameResult:
+        """The frame's result over all elements: the uncast ones carry no pressure, by their bound."""
+        h, delta = self.pair.layer(found.target_face)
+        p = np.zeros(len(self.pair.elements))
+        p[rows] = p_rows
+        result = self.pair._result(self.pose_at(q), found, p, h, delta, iteration)
+        result.free_dofs, result.rays = q, found
+        return result
+
+    def _cast(self, pose, found):
+        """(rays at pose, the elements cast there that are near contact: the linear model's rows).
+
+        found: the rays so far, updated in place. Every element is cast without them, or when
+        no element cast had a target.
+        """
+        pair, e = self.pair, self.pair.elements
+        if found is not None:
+            prediction = self._predict(pose, found)
+            clear = prediction.bound_mm - e.damage_mm  # target damage only adds clearance
+            cast = np.flatnonzero(clear > self._threshold(clear, self.compartments))
+            recast(found, cast, prediction.ray_origins_mm[:, cast], prediction.ray_directions[:, cast], pair.engine,
+                   pair.reach_mm)
+            near = self._near(found, cast)
+            if len(near):
+                return found, near
+        found = probe(e.centres_mm, e.normals, pair.engine, pose, pair.reach_mm)
+        if not np.any(found.hit):
+            raise InputError(f'surfaces {pair.casting.name} and {pair.target.name} do not face each other '
+                             'along any element normal; check the pose and the mesh normals')
+        return found, self._near(found, np.arange(len(e)))
+
+    def _near(self, found, cast) -> np.ndarray:
+        d = found.interpenetration_mm[cast]
+        _, delta = self.pair.layer(found.target_face[cast], cast)
+        overlap = np.where(np.isfinite(d), d - delta, -np.inf)
+        return cast[overlap > self._threshold(overlap, [mask[cast] for mask in self.compartments])]
+
+    def _threshold(self, overlap, compartments) -> np.ndarray:
+        """Overlap (mm, d - delta) above which an element is near contact: -CLEARANCE_MM, or in a
+        compartment lifted off (its nearest element not touching) CLEARANCE_MM below its nearest,
+        so the solve always sees where each compartment would touch first.
+
+        compartments: one mask per compartment over the elements of `overlap`."""
+        threshold = np.full(len(overlap), -self.CLEARANCE_MM)
+        finite = np.isfinite(overlap)
+        for mine in compartments:
+            top = overlap[mine & finite].max(initial=-np.inf)
+            if np.isfinite(top) and top < 0:
+                threshold[mine] = top - self.CLEARANCE_MM
+        return threshold
+
+    TRUST = {'si': 0.5, 'vv': np.radians(1.0), 'ml': 0.5}
+    """Largest change of each free DOF per re-cast (mm, rad): the linear model of d(q) is only
+    trusted that far, which keeps light swing-phase loads from rotating the contact away."""
+
+    def _trust(self, step: np.ndarray) -> np.ndarray:
+        limits = np.array([self.TRUST[dof] for dof in self.free])
+        return step / max(1.0, float(np.max(np.abs(step) / limits)))
+
+    CLEARANCE_MM = CLEARANCE_MM
+
+    def _linear_step(self, d0, jac, h, delta, index) -> np.ndarray:
+        """Solve the balance on the linearised interpenetration d0 + J dq by damped Newton.
+
+        The arrays hold the elements `index`, those near contact."""
+        pair = self.pair
+        finite = np.isfinite(d0)
+        dq = np.zeros(jac.shape[1])
+        if self.force == 0 or not finite.any():
+            return dq
+        p0, _ = pressure_mpa(pair.law, pair.material, d0, h, delta)
+        overloaded = p0 @ self.axial_weight[index] > 2 * self.force  # e.g. a nominal pose millimetres deep
+        local = np.flatnonzero(finite)
+        d0, jac, h, delta, rows = d0[local], jac[local], h[local], delta[local], index[local]
+        gap = d0 - delta
+        if overloaded or not np.any(gap > 0):  # restart from light contact
+            i = int(np.argmax(gap))
+            dq[0] = -(gap[i] - 1e-3) / jac[i, 0] if jac[i, 0] != 0 else 0.0
+        dq = self._touch_both_compartments(gap, jac, dq, rows)
+        weights, tolerance = self.weights[rows], 0.1 * 1e-4 * self.scale()
+        for _ in range(60):
+            d = d0 + jac @ dq
+            p, dp = pressure_mpa(pair.law, pair.material, d, h, delta)
+            r = p @ weights - self.targets
+            if np.all(np.abs(r) <= tolerance):
+                break
+            g = (weights * dp[:, None]).T @ jac
+            try:
+                step = np.linalg.solve(g, -r)
+            except np.linalg.LinAlgError:
+                step = np.linalg.lstsq(g, -r, rcond=None)[0]
+            dq = dq + self._limit(step, d0, jac, dq, h, delta)
+        return dq
+
+    def _touch_both_compartments(self, gap, jac, dq, rows) -> np.ndarray:
+        """With a medial fraction to meet, start with both compartments in light contact.
+
+        Otherwise a compartment lifted off (e.g. in swing) has no pressure derivative, the
+        Newton matrix is singular and the vv rotation that would close the gap is never found.
+        """
+        if 'vv' not in self.free or self.medial_fraction is None:
+            return dq
+        gap = gap + jac @ dq
+        medial = self.medial_mask[rows]
+        sides = [np.flatnonzero(medial), np.flatnonzero(~medial)]
+        if any(len(side) == 0 for side in sides) or all(np.any(gap[side] > 0) for side in sides):
+            return dq
+        rows = [side[np.argmax(gap[side])] for side in sides]
+        columns = [0, self.free.index('vv')]
+        matrix = jac[np.ix_(rows, columns)]
+        if abs(np.linalg.det(matrix)) < 1e-12:
+            return dq
+        dq = dq.copy()
+        dq[columns] += np.linalg.solve(matrix, -(gap[rows] - 1e-3))
+        return dq
+
+    def _limit(self, step, d0, jac, dq, h, delta) -> np.ndarray:
+        """Backtrack so the step does not push any element through its remaining layer."""
+        if self.pair.law == 'linear':
+            return step
+        for _ in range(30):
+            d = d0 + jac @ (dq + step)
+            if np.all(d - delta < h - delta):
+                return step
+            step = step / 2
+        return step
