@@ -176,7 +176,7 @@ class WearNode(Node):
             arrays[name] = ((times_ns - times_ns[0]) / 1e9, pressure, velocity)
         period = pipeline.make_framer(self.config, metadata).period_ns / 1e9
         damage = pipeline.cycle_damage(self.joint, arrays, period)
-        self.state = pipeline.apply_step(self.state, damage, pipeline.cycles_per_step(self.config, metadata))
+        self.state = pipeline.apply_step(self.state, damage, pipeline.cycles_per_step(self.config, metadata, self.state.step))
         self._publish_step(last_ns)  # the contact node's next cycle waits for it; a restart before the
         self._save()                 # save redoes this step from the last one, as the contact node replays
         self.get_logger().info(f'step {self.state.step}/{self.config.step_count}: {self.state.cycles:g} cycles')

@@ -6,7 +6,7 @@
     cycle = analysis_to_cycle(config, analysis)
     contact = contact_cycle(joint, cycle)                # per surface: pressures, velocities
     damage = cycle_damage(joint, contact.arrays())       # what the wear node computes
-    state = apply_step(state, damage, cycles_per_step(config))
+    state = apply_step(state, damage, cycles_per_step(config, metadata, state.step))
 
 The nodes run exactly these functions on the arrays that cross the wire, which is why
 `knee-sim run` and `knee-sim simulate` give the same summary.
@@ -21,6 +21,7 @@ from .framing import AnalysisCycle, CycleFramer
 from .joint import Joint, SurfaceFrames
 from .kinematics import sliding_velocity
 from .parallel import DEFAULT_WORKERS, MAX_WORKERS
+from .schedule import DEFAULT_FIRST_STEP_CYCLES, DEFAULT_SCHEDULE, check_schedule, cycles_of_step
 from .simulation import CycleDamage, WearState, accumulate_cycle, apply_step, initial_state  # noqa: F401
 from .transforms import invert
 from .worn import DEFAULT_THRESHOLD_MM, surface_report
@@ -62,6 +63,8 @@ class PipelineConfig:
     cycles: float = 0.0                  # 0: the cycles the experiment represents
     damage_threshold_mm: float = DEFAULT_THRESHOLD_MM
     contact_workers: int = DEFAULT_WORKERS  # processes solving a cycle's segments; 0 = in this process
+    step_schedule: str = DEFAULT_SCHEDULE  # equal or log (knee_wear_core.schedule)
+    first_step_cycles: float = DEFAULT_FIRST_STEP_CYCLES  # log schedule: cycles of the first step (at most N/S)
 
     def __post_init__(self):
         require(self.geometry in PRESETS, f'parameter geometry: {self.geometry!r} is not one of {sorted(PRESETS)}')
@@ -75,6 +78,7 @@ class PipelineConfig:
         require(self.grid_per_compartment >= 4, 'parameter grid_per_compartment: must be >= 4')
         require(self.cycle_period_s >= 0, 'parameter cycle_period_s: must be >= 0')
         require(0 <= self.contact_workers <= MAX_WORKERS, f'parameter contact_workers: must lie in 0..{MAX_WORKERS}')
+        check_schedule(self.step_schedule, self.first_step_cycles)
 
     @classmethod
     def from_mapping(cls, values: dict) -> 'PipelineConfig':
@@ -114,6 +118,10 @@ PARAMETERS = {  # name: (description, low, high) for the nodes' declared paramet
     'damage_threshold_mm': ('damage depth above which an element counts as damaged area (mm)', 0.0, 10.0),
     'contact_workers': ('worker processes solving each cycle\'s contact segments side by side; 0 = in the '
                         'calling process. Results do not depend on it', 0, MAX_WORKERS),
+    'step_schedule': ('progressive step sizes: equal (N/S each) or log (a first step of first_step_cycles cycles, '
+                      'then steps equal in log-cycles; creep is logarithmic in loaded time)', None, None),
+    'first_step_cycles': ('log schedule: cycles of the first step (at most N/S), on the unworn geometry',
+                          0.0, 1e12),
 }
 
 
@@ -156,8 +164,10 @@ def total_cycles(config: PipelineConfig, metadata: dict) -> float:
     return float(metadata.get('cycles_represented', config.preset.cycles))
 
 
-def cycles_per_step(config: PipelineConfig, metadata: dict) -> float:
-    return total_cycles(config, metadata) / config.step_count
+def cycles_per_step(config: PipelineConfig, metadata: dict, step: int = 0) -> float:
+    """Cycles of the step taken from a state at `step` steps, by the config's step schedule."""
+    return cycles_of_step(total_cycles(config, metadata), config.step_count, step, config.step_schedule,
+                          config.first_step_cycles)
 
 
 def period_s(config: PipelineConfig, metadata: dict) -> float:
@@ -305,7 +315,6 @@ def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progre
     framer = make_framer(config, bag.metadata)
     period = framer.period_ns / 1e9
     state = initial_state(joint)
-    per_step = cycles_per_step(config, bag.metadata)
     outcome = Outcome(state, 0)
     messages = [(raw.channel.topic, msg) for raw, msg in bag.decoded_messages(topics(config))]  # decoded once
     while state.step < config.step_count:
@@ -318,7 +327,7 @@ def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progre
                 set_state(joint, state)
                 contact = contact_cycle(joint, analysis_to_cycle(config, analysis), pool)
                 damage = cycle_damage(joint, contact_arrays(contact), period)
-                state = apply_step(state, damage, per_step)
+                state = apply_step(state, damage, cycles_per_step(config, bag.metadata, state.step))
                 outcome.frames += config.frames_per_cycle
                 outcome.cycle_summaries.append(cycle_summary(contact))
                 if progress:

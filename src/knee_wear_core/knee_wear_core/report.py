@@ -41,11 +41,21 @@ def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_
     out = Path(out_dir)
     drawing = drawing or start_pictures(out, joint, state, cycle_curves, pool)
     written = [out / 'summary.json']
+    if cycle_curves:
+        summary = {**summary, 'last_cycle': cycle_figures(cycle_curves)}
     write_json(written[0], summary)
     for surface in joint.surfaces:
         mesh = worn_mesh(surface.pair.casting, surface.elements, state.surfaces[surface.name].damage_mm)
         written.append(export_worn(mesh, out / f'worn_{surface.name}.stl'))
     return written + drawing()
+
+
+def cycle_figures(cycle_curves: dict) -> dict:
+    """Per surface, the last analysed cycle's peak pressure and largest contact area: the
+    contact figures an element-size study judges, kept in summary.json beside the damage."""
+    return {name: {'peak_pressure_mpa': float(np.max(c['peak_pressure_mpa'])),
+                   'max_contact_area_mm2': float(np.max(c['contact_area_mm2']))}
+            for name, c in cycle_curves.items()}
 
 
 def start_pictures(out_dir, joint: Joint, state: WearState, cycle_curves: dict | None, pool=None):

@@ -23,6 +23,7 @@ from .cycle import Cycle
 from .errors import InputError, require
 from .joint import Joint, SurfaceFrames, WearSurface
 from .kinematics import frame_durations_s, sliding_velocity
+from .schedule import DEFAULT_FIRST_STEP_CYCLES, DEFAULT_SCHEDULE, step_cycles
 from .wear import MM_PER_M, check_pressures, check_wear_factor
 
 
@@ -207,8 +208,10 @@ class Simulation:
 
 
 def simulate(joint: Joint, activities, cycles: float, steps: int = 1, fractions=None,
-             keep_frames: bool = False, state: WearState | None = None) -> Simulation:
-    """Run `steps` steps of cycles/steps cycles each; steps=1 is the non-progressive simulation.
+             keep_frames: bool = False, state: WearState | None = None, schedule: str = DEFAULT_SCHEDULE,
+             first_step_cycles: float = DEFAULT_FIRST_STEP_CYCLES) -> Simulation:
+    """Run `steps` steps splitting the cycles by `schedule` (knee_wear_core.schedule); steps=1
+    is the non-progressive simulation.
 
     activities: one Cycle or a list of them, mixed by `fractions` of the cycles (default: equal).
     """
@@ -217,14 +220,15 @@ def simulate(joint: Joint, activities, cycles: float, steps: int = 1, fractions=
     require(np.isfinite(cycles) and cycles >= 1, f'number of cycles N must be >= 1, got {cycles}')
     require(int(steps) == steps and steps >= 1, f'number of steps S must be an integer >= 1, got {steps}')
     fractions = np.full(len(activities), 1 / len(activities)) if fractions is None else fractions
+    per_step = step_cycles(cycles, steps, schedule, first_step_cycles)
     state = state or initial_state(joint)
     sim = Simulation([state])
-    for _ in range(int(steps)):
+    for step_cycles_n in per_step:
         joint.set_damage({name: (s.wear_depth_mm, s.creep_mm) for name, s in state.surfaces.items()})
         runs = [joint.run_cycle(cycle) for cycle in activities]
         parts = [accumulate_cycle(joint.surfaces, frames, cycle.name) for frames, cycle in zip(runs, activities)]
         damage = parts[0] if len(parts) == 1 else mix(parts, fractions)
-        state = apply_step(state, damage, cycles / steps)
+        state = apply_step(state, damage, step_cycles_n)
         sim.states.append(state)
         sim.damages.append(damage)
         if keep_frames:

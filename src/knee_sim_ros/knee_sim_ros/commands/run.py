@@ -25,6 +25,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    if args.converge:
+        import sys
+
+        from . import converge
+        return converge.run(args, sys.modules[__name__])  # each level is this command once more
     import time
     start = time.perf_counter()
     from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)

@@ -15,9 +15,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--rate', type=float, metavar='R', default=1.0, help=argparse.SUPPRESS)
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override one pipeline parameter (repeatable), e.g. --set grid_per_compartment=30')
+    from . import converge
+    converge.configure(parser)
 
 
 def run(args) -> int:
+    if args.converge:
+        import sys
+
+        from . import converge
+        return converge.run(args, sys.modules[__name__])  # each level is this command once more
     import time
     start = time.perf_counter()
     from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
