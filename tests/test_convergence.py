@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rosgraph import _domain
 from shapes import flat_layer
 
 from knee_wear_core.contact import ContactPair
@@ -155,14 +156,15 @@ def test_converge_on_the_pressed_pin_reaches_the_relieved_limit():
 
 
 def knee_sim(*argv, timeout=240):
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', MPLBACKEND='Agg')
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(_domain()), MPLBACKEND='Agg')
     done = subprocess.run([str(Path(sys.executable).with_name('knee-sim')), *argv], env=env, capture_output=True,
                           text=True, timeout=timeout)
     assert done.returncode == 0 and 'Traceback' not in done.stderr, done.stderr[-3000:]
     return done.stdout
 
 
-FAST = ['--cycles', '2000', '--steps', '1', '--max-levels', '3', '--set', 'grid_per_compartment=8']
+FAST = ['--cycles', '2000', '--steps', '1', '--max-levels', '3', '--set', 'grid_per_compartment=8',
+        '--set', 'frames_per_cycle=21', '--set', 'contact_workers=0']
 
 
 @pytest.mark.parametrize('bag', ['dm_fluoro_gait', 'dm_simulator_gait', 'force5_patellofemoral'])

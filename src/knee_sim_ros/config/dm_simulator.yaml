@@ -10,4 +10,6 @@
     frames_per_cycle: 101
     mode: progressive
     steps: 10
+    step_schedule: log           # a first step of first_step_cycles, then steps equal in log-cycles (docs/wear.md)
+    first_step_cycles: 100.0
     cycles: 1000000.0

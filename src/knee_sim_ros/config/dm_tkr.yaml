@@ -11,5 +11,7 @@
     cycle_period_s: 0.0          # from the experiment metadata
     mode: progressive
     steps: 10
+    step_schedule: log           # a first step of first_step_cycles, then steps equal in log-cycles (docs/wear.md)
+    first_step_cycles: 100.0
     cycles: 1000000.0
     damage_threshold_mm: 0.01

@@ -23,7 +23,7 @@ from .cycle import Cycle
 from .errors import InputError, require
 from .joint import Joint, SurfaceFrames, WearSurface
 from .kinematics import frame_durations_s, sliding_velocity
-from .schedule import DEFAULT_FIRST_STEP_CYCLES, DEFAULT_SCHEDULE, step_cycles
+from .schedule import DEFAULT_FIRST_STEP_CYCLES, step_cycles
 from .wear import MM_PER_M, check_pressures, check_wear_factor
 
 
@@ -208,10 +208,11 @@ class Simulation:
 
 
 def simulate(joint: Joint, activities, cycles: float, steps: int = 1, fractions=None,
-             keep_frames: bool = False, state: WearState | None = None, schedule: str = DEFAULT_SCHEDULE,
+             keep_frames: bool = False, state: WearState | None = None, schedule: str = 'equal',
              first_step_cycles: float = DEFAULT_FIRST_STEP_CYCLES) -> Simulation:
-    """Run `steps` steps splitting the cycles by `schedule` (knee_wear_core.schedule); steps=1
-    is the non-progressive simulation.
+    """Run `steps` steps splitting the cycles by `schedule` (knee_wear_core.schedule; equal by
+    default here, seed 000's definition; the pipeline's default is its own); steps=1 is the
+    non-progressive simulation.
 
     activities: one Cycle or a list of them, mixed by `fractions` of the cycles (default: equal).
     """

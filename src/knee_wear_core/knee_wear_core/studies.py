@@ -15,10 +15,11 @@ patella in load mode at one flexion (femur against patella) under the test's tot
 import numpy as np
 
 from .contact import ContactPair
-from .elements import grid_elements, surface_thickness
+from .elements import grid_elements, surface_thickness, triangle_elements
 from .geometry import PatellofemoralDesign, dm_femur, dm_insert, patella_pose, pf_patella, pf_trochlea
 from .joint import Joint, WearSurface, two_layer_joint
 from .pressure import Material
+from .errors import require
 from .transforms import invert
 
 PF_MATERIAL = Material(1.5, 0.45)
@@ -31,21 +32,31 @@ PF_STATIC_FLEXION_DEG = 30.0
 PF_STATIC_FORCE_N = 423.0   # seed 000 Table 1: 182 + 241 N measured
 
 
+def elements_of(surface, thickness_mm, per_compartment: int, kind: str = 'grid'):
+    """A per_compartment^2 grid per compartment, or (kind 'triangle') one element per mesh triangle."""
+    if kind == 'triangle':
+        return triangle_elements(surface, thickness_mm)
+    require(kind == 'grid', f'elements: {kind!r} is not one of [\'grid\', \'triangle\']')
+    return grid_elements(surface, thickness_mm, per_compartment)
+
+
 def pf_joint(design: PatellofemoralDesign = PatellofemoralDesign(), per_compartment: int = 50,
-             wear_factor: float = PF_WEAR_FACTOR, material: Material = PF_MATERIAL, engine: str = 'embree') -> Joint:
+             wear_factor: float = PF_WEAR_FACTOR, material: Material = PF_MATERIAL, engine: str = 'embree',
+             elements: str = 'grid') -> Joint:
     """Patella (primary) and trochlea, each with a per_compartment^2 grid per compartment."""
     patella, trochlea = pf_patella(design), pf_trochlea(design)
-    elements = [grid_elements(s, surface_thickness(s, 'closest'), per_compartment) for s in (patella, trochlea)]
+    kind = elements
+    elements = [elements_of(s, surface_thickness(s, 'closest'), per_compartment, kind) for s in (patella, trochlea)]
     return two_layer_joint(patella, elements[0], wear_factor, trochlea, elements[1], wear_factor, material,
                            'linear', engine, free=('si',))
 
 
 def dm_joint(per_compartment: int = 50, wear_factor: float = DM_WEAR_FACTOR, material: Material = DM_MATERIAL,
              thickness_mm: float = DM_THICKNESS_MM, medial_fraction: float = DM_MEDIAL_FRACTION,
-             engine: str = 'embree', creeps: bool = True) -> Joint:
+             engine: str = 'embree', creeps: bool = True, elements: str = 'grid') -> Joint:
     """DM insert (wears and creeps) against the rigid DM femoral component."""
     insert, femur = dm_insert(), dm_femur()
-    pair = ContactPair(insert, grid_elements(insert, thickness_mm, per_compartment), femur, material, 'linear',
+    pair = ContactPair(insert, elements_of(insert, thickness_mm, per_compartment, elements), femur, material, 'linear',
                        engine=engine)
     return Joint(WearSurface(pair, wear_factor, creeps=creeps), free=('si', 'vv'), medial_fraction=medial_fraction)
 
