@@ -71,6 +71,8 @@ class SurfaceFrames:
     target_points_mm: np.ndarray      # (F, n, 3) opposing material point, opposing frame
     total_force_n: np.ndarray         # (F,)
     period_s: float | None = None
+    sliding_velocity_mm_s: np.ndarray | None = None
+    """(F, n, 3), where the joint computed it already (joint.paired: a surface in several pairs)."""
 
     @classmethod
     def from_results(cls, name: str, times_s, results: list[FrameResult], period_s=None,

@@ -57,6 +57,8 @@ def accumulate_surface(surface: WearSurface, frames: SurfaceFrames, velocity_mm_
     durations = frame_durations_s(frames.times_s, frames.period_s)
     loaded = pressure > 0
     if velocity_mm_s is None:
+        velocity_mm_s = frames.sliding_velocity_mm_s
+    if velocity_mm_s is None:
         velocity_mm_s = sliding_velocity(frames.times_s, frames.poses, frames.target_points_mm,
                                          surface.elements.normals, frames.period_s, where=loaded)
     frame, element = np.nonzero(loaded)

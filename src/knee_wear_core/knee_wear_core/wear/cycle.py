@@ -35,10 +35,16 @@ class Cycle:
     axial_force_n: np.ndarray | None = None
     name: str = 'cycle'
     period_s: float | None = None
+    pair_poses: dict | None = None
+    """A joint of several contact pairs (joint.paired): pair name -> (F, 4, 4) poses of each pair but
+    the primary (whose poses are `poses`), target frame in casting frame, mm."""
 
     def __post_init__(self):
         self.times_s = check_times(self.times_s, self.name)
         self.poses = _check_poses(self.poses, len(self.times_s), self.name)
+        if self.pair_poses:
+            self.pair_poses = {name: _check_poses(p, len(self.times_s), f'{self.name} pair {name}')
+                               for name, p in self.pair_poses.items()}
         if self.axial_force_n is not None:
             self.axial_force_n = _check_forces(self.axial_force_n, len(self.times_s), self.name)
         if self.period_s is not None:
