@@ -29,13 +29,22 @@ class Job:
 
 def prepare(args) -> Job:
     bag = open_bag(args.bag or shipped('bags', DEFAULT_BAG))
-    data = params_file.load(args.params or shipped('config', _default_config(bag)))
+    experiment = _experiment(args, bag)
+    if args.params:
+        data = params_file.load(args.params)
+    elif experiment:  # a lab's own experiment: the pipeline's defaults, unless a parameter file says
+        data = {}
+    else:
+        data = params_file.load(shipped('config', _default_config(bag)))
     values = params_file.for_node(data, 'contact_node')
     values.update(_overrides(args))
-    if not args.params:
-        values['pose_source'] = _pose_source(bag, values)
+    if experiment:
+        values['experiment'] = experiment
     known = {f.name for f in fields(pipeline.PipelineConfig)}
+    if not args.params:
+        values['pose_source'] = _pose_source(bag, {k: v for k, v in values.items() if k in known})
     config = pipeline.PipelineConfig.from_mapping({k: v for k, v in values.items() if k in known})
+    check_recorded_meshes(bag, config)
     nodes = {name: {**params_file.for_node(data, name), **{k: getattr(config, k) for k in known}}
              for name in ('replay_node', 'contact_node', 'wear_node')}
     return Job(bag, config, nodes, Path(args.out))
@@ -45,7 +54,7 @@ def _default_config(bag) -> str:
     geometry = bag.metadata.get('geometry_preset', 'dm')
     if geometry not in CONFIG_BY_GEOMETRY:
         raise InputError(f'{bag.path}: metadata geometry_preset {geometry!r} has no shipped config; pass --params')
-    if geometry == 'dm' and not _has(bag, pipeline.PRESETS['dm'].pose_topic):
+    if geometry == 'dm' and not _has(bag, pipeline.PipelineConfig(geometry='dm').preset.pose_topic):
         return 'dm_simulator.yaml'
     return CONFIG_BY_GEOMETRY[geometry]
 
@@ -55,8 +64,28 @@ def _has(bag, topic: str) -> bool:
 
 
 def _pose_source(bag, values: dict) -> str:
-    preset = pipeline.PRESETS.get(values.get('geometry', 'dm'))
-    return 'fluoroscopy' if preset and _has(bag, preset.pose_topic) else 'actuators'
+    preset = pipeline.PipelineConfig.from_mapping(values).preset
+    return 'fluoroscopy' if preset.pose_topic and _has(bag, preset.pose_topic) else 'actuators'
+
+
+def _experiment(args, bag) -> str:
+    """--experiment, else the file the bag's metadata names (relative to the bag), else '' (geometry)."""
+    if getattr(args, 'experiment', None):
+        return str(Path(args.experiment).resolve())
+    named = (bag.metadata.get('experiment') or {}).get('file') if isinstance(bag.metadata.get('experiment'),
+                                                                               dict) else None
+    if not named:
+        return ''
+    folder = Path(bag.path) if Path(bag.path).is_dir() else Path(bag.path).parent
+    return str((folder / named).resolve())
+
+
+def check_recorded_meshes(bag, config) -> None:
+    """Refuse to replay a bag on meshes other than those its metadata recorded (experiment.mesh_sha256)."""
+    recorded = bag.metadata.get('experiment')
+    if isinstance(recorded, dict) and recorded.get('mesh_sha256'):
+        from knee_wear_core.experiments.assemble import check_meshes
+        check_meshes(config.spec, recorded['mesh_sha256'])
 
 
 def _overrides(args) -> dict:

@@ -8,6 +8,8 @@ import argparse
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('bag', metavar='BAG', nargs='?', help='bag directory or .mcap (default: the DM fluoroscopy gait)')
     parser.add_argument('--params', metavar='FILE', help='ROS 2 parameter file (default: by the bag\'s geometry)')
+    parser.add_argument('--experiment', metavar='FILE', help='experiment file (docs/experiments.md; default: the one '
+                        'the bag\'s metadata names, else the shipped one of parameter geometry)')
     parser.add_argument('--out', metavar='DIR', default='out', help='output directory (default: out)')
     parser.add_argument('--mode', choices=('progressive', 'non-progressive'), help='simulation mode')
     parser.add_argument('--steps', type=int, metavar='S', help='progressive steps')

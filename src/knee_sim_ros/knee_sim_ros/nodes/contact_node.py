@@ -64,8 +64,10 @@ class ContactNode(Node):
         self._stop = False
         self._make_publishers()
         self.experiment = ExperimentListener(self, self._start_framing)
-        if self.config.pose_source == 'fluoroscopy':
-            self.create_subscription(TransformStamped, self.config.preset.pose_topic, self._on_pose, STREAM_QOS)
+        for topic, stream in pipeline.pose_streams(self.config).items():  # every pair's pose stream
+            self.create_subscription(TransformStamped, topic,
+                                     lambda msg, topic=topic, stream=stream: self._on_pose(msg, topic, stream),
+                                     STREAM_QOS)
         self._joint_state = JointStateReader()
         self._actuator_samples = []        # raw, not yet read (_read_actuators)
         self.create_subscription(JointState, pipeline.ACTUATOR_TOPIC, self._on_actuators, STREAM_QOS, raw=True)
@@ -101,10 +103,10 @@ class ContactNode(Node):
     def _count(self, topic: str) -> None:
         self.received[topic] = self.received.get(topic, 0) + 1
 
-    def _on_pose(self, msg: TransformStamped) -> None:
-        self._count(self.config.preset.pose_topic)
+    def _on_pose(self, msg: TransformStamped, topic: str, stream: str) -> None:
+        self._count(topic)
         tr, q = msg.transform.translation, msg.transform.rotation
-        self._feed('pose', stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
+        self._feed(stream, stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
                    pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
 
     def _on_actuators(self, data: bytes) -> None:
@@ -143,7 +145,8 @@ class ContactNode(Node):
             self._pending.append((kind, t_ns, value))
             return
         try:
-            cycles = self._framer.add_pose(t_ns, value) if kind == 'pose' else self._framer.add_actuators(t_ns, value)
+            cycles = self._framer.add_actuators(t_ns, value) if kind == 'actuators' else \
+                self._framer.add_pose(t_ns, value, kind)
         except InputError as error:
             self.get_logger().error(f'stream sample at {t_ns} ns refused: {error}')
             return

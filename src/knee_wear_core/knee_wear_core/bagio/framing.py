@@ -28,6 +28,7 @@ class AnalysisCycle:
     poses: np.ndarray               # (F, 4, 4) mm
     axial_force_n: np.ndarray | None
     period_s: float
+    pair_poses: dict | None = None  # pair stream name -> (F, 4, 4) mm (CycleFramer pair_streams)
 
     @property
     def times_s(self) -> np.ndarray:
@@ -59,11 +60,13 @@ class CycleFramer:
 
     pose_source: 'fluoroscopy' (4x4 poses in mm) or 'actuators' (Grood & Suntay channels).
     load_channel: actuator channel whose value is the applied axial force (load mode), or None.
+    pair_streams: names of further pose streams, each required (a joint of several contact pairs,
+    each posed by its own stream: add_pose(t, pose, name)); cycles carry them as pair_poses.
     """
 
     def __init__(self, period_s: float, frames_per_cycle: int = 101, pose_source: str = 'fluoroscopy',
                  load_channel: str | None = 'axial_force', compressive_sign: float = 1.0,
-                 joint_defaults: dict | None = None):
+                 joint_defaults: dict | None = None, pair_streams=()):
         require(np.isfinite(period_s) and period_s > 0, f'cycle period must be > 0 s, got {period_s}')
         require(frames_per_cycle >= 2, f'frames per cycle must be >= 2, got {frames_per_cycle}')
         require(pose_source in ('fluoroscopy', 'actuators'),
@@ -72,8 +75,11 @@ class CycleFramer:
         self.frames = frames_per_cycle
         self.pose_source, self.load_channel, self.sign = pose_source, load_channel, compressive_sign
         self.joint_defaults = dict(JOINT_DEFAULTS, **(joint_defaults or {}))
-        self.streams = {POSE: _Stream(), ACTUATORS: _Stream()}
+        self.pair_streams = tuple(pair_streams)
+        require(not set(self.pair_streams) & {POSE, ACTUATORS}, f'pair stream names {self.pair_streams} '
+                f'must differ from {POSE!r} and {ACTUATORS!r}')
         self.required = {POSE} if pose_source == 'fluoroscopy' else {ACTUATORS}
+        self.required.update(self.pair_streams)
         if load_channel is not None:
             self.required.add(ACTUATORS)
         self.cycles_done = 0
@@ -82,13 +88,14 @@ class CycleFramer:
         self._reset()
 
     def _reset(self) -> None:
-        self.streams = {POSE: _Stream(), ACTUATORS: _Stream()}
-        self.later = {POSE: [], ACTUATORS: []}   # per stream, samples of passes not begun yet
+        names = (POSE, ACTUATORS, *self.pair_streams)
+        self.streams = {name: _Stream() for name in names}
+        self.later = {name: [] for name in names}   # per stream, samples of passes not begun yet
         self.origin_ns = None
         self.next_in_pass = 0
 
-    def add_pose(self, t_ns: int, pose_mm: np.ndarray) -> list[AnalysisCycle]:
-        return self._add(POSE, t_ns, np.asarray(pose_mm, float))
+    def add_pose(self, t_ns: int, pose_mm: np.ndarray, stream: str = POSE) -> list[AnalysisCycle]:
+        return self._add(stream, t_ns, np.asarray(pose_mm, float))
 
     def add_actuators(self, t_ns: int, channels: dict) -> list[AnalysisCycle]:
         return self._add(ACTUATORS, t_ns, dict(channels))
@@ -157,7 +164,8 @@ class CycleFramer:
         force = None
         if self.load_channel is not None:
             force = self.sign * interpolate_channel(self.streams[ACTUATORS], self.load_channel, times)
-        return AnalysisCycle(self.cycles_done, times, poses, force, self.period_ns / 1e9)
+        pairs = {name: interpolate_poses(self.streams[name], times) for name in self.pair_streams} or None
+        return AnalysisCycle(self.cycles_done, times, poses, force, self.period_ns / 1e9, pairs)
 
 
 def interpolate_channel(stream: _Stream, name: str, times_ns: np.ndarray) -> np.ndarray:

@@ -21,29 +21,16 @@ from ..bagio.framing import AnalysisCycle, CycleFramer
 from ..joint.model import Joint, SurfaceFrames
 from ..wear.sliding_velocity import sliding_velocity
 from .parallel import DEFAULT_WORKERS, MAX_WORKERS
+from . import experiment as experiments
+from .experiment import Preset  # noqa: F401 (the pipeline's name for it)
 from ..joint.simulation import CycleDamage, WearState, accumulate_cycle, apply_step, initial_state  # noqa: F401
 from ..geometry.transforms import invert
 from ..wear.worn import DEFAULT_THRESHOLD_MM, surface_report
 
 MODES = ('progressive', 'non-progressive')
 CONTACT_MODES = ('load', 'kinematic')
-
-
-@dataclass(frozen=True)
-class Preset:
-    pose_topic: str
-    invert_pose: bool           # the stream gives the casting in the target frame
-    frames: tuple               # (parent, child) frame ids of the casting and target surfaces
-    cycles: float
-    joint_defaults: dict
-
-
-PRESETS = {
-    # DM: the femoral origin sits about 42 mm above the insert's (fluoroscopy ytrans 41.5-42.2 mm)
-    'dm': Preset('/knee_sim/fluoroscopy', False, ('tibial_insert', 'femoral_component'), 1_000_000,
-                 {'si_translation': 0.042}),
-    'patellofemoral': Preset('/knee_sim/fluoroscopy/patella', True, ('patella', 'femoral_component'), 375_000, {}),
-}
+PRESETS = experiments.SHORTHANDS
+"""geometry values, each the shorthand of a shipped experiment file (data/experiments/)."""
 
 
 @dataclass(frozen=True)
@@ -51,10 +38,11 @@ class PipelineConfig:
     """Every setting of a replay. Defaults: seed 004's DM study (load mode, 70/30, 1 Mc)."""
 
     geometry: str = 'dm'
+    experiment: str = ''                 # an experiment file; '' = the shipped file of `geometry`
     grid_per_compartment: int = 50
-    contact_mode: str = 'load'
+    contact_mode: str = ''               # '' = the experiment's contact.mode
     pose_source: str = 'fluoroscopy'
-    load_channel: str = 'axial_force'
+    load_channel: str = ''               # '' = the experiment's contact.load_channel
     frames_per_cycle: int = 101
     cycle_period_s: float = 0.0          # 0: from the experiment metadata
     mode: str = 'progressive'
@@ -65,7 +53,8 @@ class PipelineConfig:
 
     def __post_init__(self):
         require(self.geometry in PRESETS, f'parameter geometry: {self.geometry!r} is not one of {sorted(PRESETS)}')
-        require(self.contact_mode in CONTACT_MODES, f'parameter contact_mode: must be one of {CONTACT_MODES}')
+        require(self.contact_mode in ('', *CONTACT_MODES),
+                f'parameter contact_mode: must be one of {CONTACT_MODES} (or empty: the experiment\'s)')
         require(self.pose_source in ('fluoroscopy', 'actuators'),
                 f'parameter pose_source: must be fluoroscopy or actuators, got {self.pose_source!r}')
         require(self.mode in MODES, f'parameter mode: must be one of {MODES}, got {self.mode!r}')
@@ -91,8 +80,17 @@ class PipelineConfig:
         return cls(**typed)
 
     @property
+    def spec(self):
+        """The experiment file (schema.Experiment), read once per process."""
+        return experiments.load(self.experiment, self.geometry)
+
+    @property
     def preset(self) -> Preset:
-        return PRESETS[self.geometry]
+        return experiments.preset_of(self.spec)
+
+    @property
+    def load_mode(self) -> bool:
+        return (self.contact_mode or self.spec.contact.mode) == 'load'
 
     @property
     def step_count(self) -> int:
@@ -105,11 +103,14 @@ class PipelineConfig:
 
 
 PARAMETERS = {  # name: (description, low, high) for the nodes' declared parameters
-    'geometry': ('geometry preset: dm (DM TKR insert on femoral component) or patellofemoral', None, None),
+    'geometry': ('shipped experiment: dm (DM TKR insert on femoral component) or patellofemoral', None, None),
+    'experiment': ('experiment file (YAML, docs/experiments.md); empty = the shipped one of geometry', None, None),
     'grid_per_compartment': ('N x N contact elements per compartment (seeds: 50)', 4, 400),
-    'contact_mode': ('load: free DOFs balance the axial force; kinematic: the whole pose prescribed', None, None),
+    'contact_mode': ('load: free DOFs balance the axial force; kinematic: the whole pose prescribed; '
+                     'empty: the experiment\'s', None, None),
     'pose_source': ('fluoroscopy: the pose stream; actuators: Grood & Suntay joint coordinates', None, None),
-    'load_channel': ('actuator channel holding the applied axial force (N) in load mode', None, None),
+    'load_channel': ('actuator channel holding the applied axial force (N) in load mode; empty: the '
+                     'experiment\'s', None, None),
     'frames_per_cycle': ('analysis frames per cycle (seeds: 101)', 2, 10000),
     'cycle_period_s': ('cycle period in s; 0 = the experiment metadata cycle_period_s', 0.0, 1e4),
     'mode': ('progressive (S steps of N/S cycles, geometry worn each step) or non-progressive', None, None),
@@ -137,13 +138,10 @@ def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
     """The config's joint, with no damage. Built once per process (elements are projected and
     measured by ray casting); every call gets its own copy (Joint.copy), so knee-sim run's
     contact and wear nodes do not pay for it twice."""
-    from ..experiments.studies import dm_joint, pf_joint
+    from ..experiments.assemble import build_joint as assemble
     key = (joint_recipe(config), engine)
     if key not in _BUILT:
-        if config.geometry == 'dm':
-            joint = dm_joint(config.grid_per_compartment, engine=engine)
-        else:
-            joint = pf_joint(per_compartment=config.grid_per_compartment, engine=engine)
+        joint = assemble(config.spec, config.grid_per_compartment, engine)
         if engine == 'embree':
             joint.recipe = key[0]
         _BUILT[key] = joint
@@ -152,13 +150,17 @@ def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
 
 def joint_recipe(config: PipelineConfig) -> PipelineConfig:
     """The settings build_joint reads, the rest at their defaults: equal recipes, equal joints."""
-    return PipelineConfig(geometry=config.geometry, grid_per_compartment=config.grid_per_compartment)
+    return PipelineConfig(geometry=config.geometry, experiment=config.experiment,
+                          grid_per_compartment=config.grid_per_compartment)
 
 
 def total_cycles(config: PipelineConfig, metadata: dict) -> float:
     if config.cycles:
         return float(config.cycles)
-    return float(metadata.get('cycles_represented', config.preset.cycles))
+    value = metadata.get('cycles_represented', config.spec.cycles_represented)
+    require(value is not None, 'neither the experiment file nor the bag metadata gives cycles_represented; '
+            'set parameter cycles')
+    return float(value)
 
 
 def cycles_per_step(config: PipelineConfig, metadata: dict) -> float:
@@ -169,24 +171,38 @@ def period_s(config: PipelineConfig, metadata: dict) -> float:
     """The cycle period: the config's, else the experiment's metadata; the same for every node."""
     if config.cycle_period_s:
         return config.cycle_period_s
-    value = metadata.get('cycle_period_s')
-    require(value is not None, 'the experiment metadata has no cycle_period_s; set parameter cycle_period_s')
+    value = metadata.get('cycle_period_s', config.spec.cycle_period_s)
+    require(value is not None, 'neither the experiment file nor the bag metadata gives cycle_period_s; '
+            'set parameter cycle_period_s')
     value = float(value)
     require(np.isfinite(value) and value > 0, f'experiment metadata cycle_period_s must be > 0, got {value}')
     return value
 
 
 def make_framer(config: PipelineConfig, metadata: dict) -> CycleFramer:
-    load = config.load_channel if config.contact_mode == 'load' else None
+    load = (config.load_channel or config.spec.contact.load_channel) if config.load_mode else None
+    preset = config.preset
+    require(config.pose_source == 'actuators' or preset.pose_topic is not None,
+            f'experiment {config.spec.path}: the primary pair has no pose topic; set parameter pose_source to actuators')
     return CycleFramer(period_s(config, metadata), config.frames_per_cycle, config.pose_source, load,
-                       joint_defaults=config.preset.joint_defaults)
+                       joint_defaults=preset.joint_defaults,
+                       pair_streams=[s.pair for s in experiments.pair_streams(config.spec)])
 
 
 def analysis_to_cycle(config: PipelineConfig, analysis: AnalysisCycle) -> Cycle:
     poses = analysis.poses
     if config.preset.invert_pose and config.pose_source == 'fluoroscopy':
-        poses = np.array([invert(p) for p in poses])
-    return Cycle(analysis.times_s, poses, analysis.axial_force_n, f'cycle {analysis.index}', analysis.period_s)
+        poses = _inverted(poses)
+    pairs = None
+    if analysis.pair_poses:
+        inverted = {s.pair: s.invert_pose for s in experiments.pair_streams(config.spec)}
+        pairs = {name: _inverted(p) if inverted[name] else p for name, p in analysis.pair_poses.items()}
+    return Cycle(analysis.times_s, poses, analysis.axial_force_n, f'cycle {analysis.index}', analysis.period_s,
+                 pairs)
+
+
+def _inverted(poses) -> np.ndarray:
+    return np.array([invert(p) for p in poses])
 
 
 @dataclass
@@ -208,7 +224,7 @@ def contact_cycle(joint: Joint, cycle: Cycle, pool=None) -> dict[str, SurfaceCon
 def start_contact_cycle(joint: Joint, cycle: Cycle, pool=None):
     """contact_cycle, begun on the pool; returns the call that finishes it (computes it all
     without a pool), so the caller can publish the previous cycle's outputs meanwhile."""
-    if pool is None:
+    if pool is None or not getattr(joint, 'parallel', True):  # joint.paired: solved here
         return lambda: _with_velocities(joint, *joint.run_cycle_with_results(cycle))
     finish = pool.submit_cycle(joint, cycle)
     return lambda: _with_velocities(joint, *finish())
@@ -218,8 +234,10 @@ def _with_velocities(joint: Joint, frames, results) -> dict[str, SurfaceContact]
     out = {}
     for surface in joint.surfaces:
         f = frames[surface.name]
-        velocity = sliding_velocity(f.times_s, f.poses, f.target_points_mm, surface.elements.normals, f.period_s,
-                                    where=f.pressure_mpa > 0)  # only loaded elements wear
+        velocity = f.sliding_velocity_mm_s
+        if velocity is None:
+            velocity = sliding_velocity(f.times_s, f.poses, f.target_points_mm, surface.elements.normals,
+                                        f.period_s, where=f.pressure_mpa > 0)  # only loaded elements wear
         out[surface.name] = SurfaceContact(f, velocity, results[surface.name])
     return out
 
@@ -265,21 +283,32 @@ def _summary_keys(damage) -> dict:
 ACTUATOR_TOPIC = '/knee_sim/actuators'
 
 
-def feed(framer: CycleFramer, topic: str, msg) -> list[AnalysisCycle]:
-    """Give one decoded message to the framer (the contact node does the same with rclpy's)."""
+def feed(framer: CycleFramer, topic: str, msg, streams: dict | None = None) -> list[AnalysisCycle]:
+    """Give one decoded message to the framer (the contact node does the same with rclpy's).
+
+    streams: pose topic -> framer stream (pose_streams); by default every pose is the primary's."""
     from ..bagio.samples import actuator_channels, pose_mm, stamp_ns
     t = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
     if topic == ACTUATOR_TOPIC:
         return framer.add_actuators(t, actuator_channels(msg.name, msg.position, msg.effort))
     tr, q = msg.transform.translation, msg.transform.rotation
-    return framer.add_pose(t, pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
+    return framer.add_pose(t, pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)), (streams or {}).get(topic, 'pose'))
 
 
 def topics(config: PipelineConfig) -> list[str]:
-    wanted = [ACTUATOR_TOPIC]
-    if config.pose_source == 'fluoroscopy':
-        wanted.append(config.preset.pose_topic)
-    return wanted
+    return [ACTUATOR_TOPIC, *pose_streams(config)]
+
+
+def pose_streams(config: PipelineConfig) -> dict[str, str]:
+    """Pose topic -> the framer stream it feeds: the primary pair's (unless posed by the actuators)
+    and every other pair's."""
+    from ..bagio.framing import POSE
+    out = {config.preset.pose_topic: POSE} if config.pose_source == 'fluoroscopy' else {}
+    for stream in experiments.pair_streams(config.spec):
+        require(stream.topic not in out, f'experiment {config.spec.path}: pairs {stream.pair} and another '
+                f'are posed by the same topic {stream.topic}')
+        out[stream.topic] = stream.pair
+    return out
 
 
 def cycles_in_bag(bag, config: PipelineConfig) -> int:
@@ -287,12 +316,13 @@ def cycles_in_bag(bag, config: PipelineConfig) -> int:
 
     Framing depends on the samples' times alone, so only their header stamps are read."""
     from ..bagio.cdr import header_stamp_ns
-    from ..bagio.framing import ACTUATORS, POSE
+    from ..bagio.framing import ACTUATORS
     framer = make_framer(config, bag.metadata)
     framer.count_only = True
     count = 0
+    streams = pose_streams(config)
     for raw in bag.messages(topics(config)):
-        stream = ACTUATORS if raw.channel.topic == ACTUATOR_TOPIC else POSE
+        stream = ACTUATORS if raw.channel.topic == ACTUATOR_TOPIC else streams[raw.channel.topic]
         count += len(framer.add_stamp(stream, header_stamp_ns(raw.data)))
     return count
 
@@ -308,6 +338,7 @@ def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progre
     """The replay on the engines alone: the bag's cycles, looped until the steps are done."""
     joint = joint or build_joint(config)
     framer = make_framer(config, bag.metadata)
+    streams = pose_streams(config)
     period = framer.period_ns / 1e9
     state = initial_state(joint)
     per_step = cycles_per_step(config, bag.metadata)
@@ -318,7 +349,7 @@ def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progre
         for topic, msg in messages:
             if state.step >= config.step_count:
                 break
-            for analysis in feed(framer, topic, msg)[:config.step_count - state.step]:
+            for analysis in feed(framer, topic, msg, streams)[:config.step_count - state.step]:
                 produced += 1
                 set_state(joint, state)
                 contact = contact_cycle(joint, analysis_to_cycle(config, analysis), pool)
