@@ -120,6 +120,22 @@ class PairedJoint:
                 out[k].append(result)
         return out
 
+    def frame_results(self, cycle: Cycle) -> dict[str, FrameResult]:
+        """Per surface its FrameResult at the cycle's first frame, the pairs' pressures summed
+        (`knee-sim contact --experiment`: one instant, no sliding velocity)."""
+        per_side = self.run_frames(cycle, range(1))
+        out = {}
+        for surface in self.surfaces:
+            parts = [per_side[k][0] for k, side in enumerate(self.sides) if side.pair.casting.name == surface.name]
+            if len(parts) == 1:
+                out[surface.name] = parts[0]
+                continue
+            pressure = sum(r.pressure_mpa for r in parts)
+            dominant = np.argmax(np.stack([r.pressure_mpa for r in parts]), axis=0)
+            points = np.choose(dominant[:, None], [r.target_points_mm for r in parts])
+            out[surface.name] = self._merged_result(surface, 0, pressure, points, parts)
+        return out
+
     def _merge(self, surface: WearSurface, cycle: Cycle, mine: list):
         """One surface's frames and results from the sides it casts in (module docstring)."""
         stacks = []
