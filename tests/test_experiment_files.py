@@ -241,3 +241,47 @@ def test_the_femur_wears_from_both_pairs(natural, tmp_path):
     assert under_tibia > 0 and under_patella > 0
     assert summary['surfaces']['femur']['max_wear_depth_mm'] == pytest.approx(max(under_tibia, under_patella),
                                                                               rel=1e-9)
+
+
+def _relative_difference(got: dict, want: dict) -> float:
+    worst = 0.0
+    for name, surface in want['surfaces'].items():
+        for key, value in surface.items():
+            if isinstance(value, float) and value:
+                worst = max(worst, abs(got['surfaces'][name][key] - value) / abs(value))
+    return worst
+
+
+def test_run_of_two_pairs_equals_simulate(natural, tmp_path):
+    """The nodes publish each surface's element cloud and accumulate each surface's wear."""
+    experiment, bag = natural
+    for command in ('simulate', 'run'):
+        extra = ('--rate', 4) if command == 'run' else ()
+        done = knee_sim(command, bag, '--experiment', experiment, '--steps', 2, *extra, '--out', tmp_path / command)
+        assert done.returncode == 0, done.stderr
+    got, want = (json.loads((tmp_path / c / 'summary.json').read_text()) for c in ('run', 'simulate'))
+    assert got['steps'] == want['steps'] == 2 and set(got['surfaces']) == {'femur', 'tibia', 'patella'}
+    assert _relative_difference(got, want) <= 1e-9
+
+
+def tutorial_commands() -> list[str]:
+    text = (REPO / 'docs' / 'experiments.md').read_text()
+    tutorial = text[text.index('## Tutorial'):]
+    return [block.split('\n', 1)[1] for block in tutorial.split('```')[1::2] if block.startswith('sh\n')]
+
+
+def test_the_tutorial_runs_as_written(tmp_path):
+    """docs/experiments.md's commands, in a folder that has the repository's bags and src."""
+    for name in ('bags', 'src'):
+        (tmp_path / name).symlink_to(REPO / name)
+    env = dict(os.environ, PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}',
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    commands = tutorial_commands()
+    assert len(commands) >= 4
+    for block in commands:
+        done = subprocess.run(['bash', '-e', '-c', block], cwd=tmp_path, env=env, capture_output=True, text=True,
+                              timeout=900)
+        assert done.returncode == 0, f'{block}\n{done.stderr}'
+    got, want = (json.loads((tmp_path / 'my_knee' / c / 'summary.json').read_text()) for c in ('run', 'simulate'))
+    assert got['steps'] == 2 and _relative_difference(got, want) <= 1e-9
+    assert want['surfaces']['insert']['max_wear_depth_mm'] > 0

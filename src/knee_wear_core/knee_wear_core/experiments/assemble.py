@@ -43,11 +43,12 @@ def thickness_of(spec: SurfaceSpec, surface: Surface):
 
 
 def elements_of(spec: SurfaceSpec, surface: Surface, grid: int | None = None):
-    """grid: the caller's N per compartment for grid surfaces (the pipeline's grid_per_compartment)."""
+    """grid: the caller's N per compartment (the pipeline's grid_per_compartment) for surfaces
+    whose file says `elements: grid`; `{grid: N}` in the file fixes N."""
     thickness = thickness_of(spec, surface)
     if spec.elements == 'triangles':
         return triangle_elements(surface, thickness)
-    return grid_elements(surface, thickness, grid or spec.grid_per_compartment or DEFAULT_GRID)
+    return grid_elements(surface, thickness, spec.grid_per_compartment or grid or DEFAULT_GRID)
 
 
 def material_of(spec: SurfaceSpec) -> Material:

@@ -15,7 +15,7 @@ surfaces:
       poisson: 0.46
       law: linear
       thickness: {uniform_mm: 5.0}
-    elements: {grid: 50}
+    elements: grid              # N x N per compartment, N = the pipeline's grid_per_compartment
     wear: {wear_factor: 2.2e-7}
     creep: true
   femoral_component:

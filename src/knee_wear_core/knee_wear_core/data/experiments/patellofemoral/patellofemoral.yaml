@@ -16,7 +16,7 @@ surfaces:
       poisson: 0.45
       law: linear
       thickness: {bone: patella_bone.ply, method: closest}
-    elements: {grid: 50}
+    elements: grid
     wear: {wear_factor: 2.5e-5}
   trochlea:
     mesh: trochlea.ply
@@ -28,7 +28,7 @@ surfaces:
       poisson: 0.45
       law: linear
       thickness: {bone: trochlea_bone.ply, method: closest}
-    elements: {grid: 50}
+    elements: grid
     wear: {wear_factor: 2.5e-5}
 pairs:
   patellofemoral:
