@@ -1,6 +1,7 @@
 """Experiment files: the shipped DM and patellofemoral cases give the old code's results, a bad file
 is refused naming the file and the key, and a joint of two pairs sharing one surface (a natural
 knee's femur against tibia and patella) runs through simulate with both pressures and both wears."""
+import argparse
 import json
 import os
 import subprocess
@@ -21,7 +22,6 @@ from knee_wear_core.geometry.surfaces import grid_mesh, orient_towards
 from knee_wear_core.geometry.transforms import matrix_to_quaternion
 
 REPO = Path(__file__).resolve().parents[1]
-BEFORE = REPO / 'tests' / 'fixtures' / 'summaries_before_experiment_files'
 KNEE_SIM = [sys.executable, '-m', 'knee_sim_ros.cli']
 
 
@@ -43,15 +43,22 @@ def assert_summaries_equal(got, want, rel=1e-12, path='summary'):
 
 @pytest.mark.parametrize('bag, experiment', [('dm_fluoro_gait', 'dm'), ('force5_patellofemoral', 'patellofemoral'),
                                              ('dm_simulator_gait', 'dm')])
-def test_shipped_files_give_the_summaries_of_the_code_before_them(tmp_path, bag, experiment):
-    """The fixtures are `knee-sim simulate bags/<bag> --steps 2` of the commit before experiment files."""
-    done = knee_sim('simulate', REPO / 'bags' / bag, '--experiment', shipped_experiment(experiment),
-                    '--steps', 2, '--out', tmp_path)
-    assert done.returncode == 0, done.stderr
-    got, want = (json.loads(p.read_text()) for p in (tmp_path / 'summary.json', BEFORE / f'{bag}.json'))
-    for summary in (got, want):
-        summary.pop('wall_time_s')
-    assert_summaries_equal(got, want)
+def test_shipped_files_give_the_summaries_of_the_joints_built_in_code(bag, experiment):
+    """The shipped experiment files against the joints the code built before them (studies.py, kept
+    as the reference): `knee-sim simulate bags/<bag> --steps 2`, both ways, in one process."""
+    from knee_sim_ros.commands import simulate
+    from knee_sim_ros.commands.setup import prepare
+    from knee_wear_core.experiments import studies
+    from knee_wear_core.run import pipeline
+    parser = argparse.ArgumentParser()
+    simulate.configure(parser)
+    job = prepare(parser.parse_args([str(REPO / 'bags' / bag), '--experiment', str(shipped_experiment(experiment)),
+                                     '--steps', '2', '--set', 'contact_workers=0']))
+    grid = job.config.grid_per_compartment
+    in_code = studies.dm_joint(grid) if experiment == 'dm' else studies.pf_joint(per_compartment=grid)
+    got, want = (pipeline.simulate_bag(job.bag, job.config, joint) for joint in (job.joint, in_code))
+    assert_summaries_equal(pipeline.summary(job.config, job.joint, got.state, got.frames),
+                           pipeline.summary(job.config, in_code, want.state, want.frames))
 
 
 def test_the_shipped_patellofemoral_meshes_are_the_generators(tmp_path):
