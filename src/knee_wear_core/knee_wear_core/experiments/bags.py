@@ -18,6 +18,7 @@ from ..errors import require
 from .sources import (ARTEFACT_FORCE_N, BODY_WEIGHT_KG, CYCLES, FORCE5_RATE_HZ, PATELLA_RATE_HZ, SEED, SIMULATOR_RATE_HZ, START_NS, axial_force_n, dm_fluoroscopy, dm_gait_load, dm_pose_m, dm_pose_mm, joint_state, machine_feedback, periodic_profile, read_csv, sample_times_ns, transform, write_bag)
 from .designs import PatellofemoralDesign, data_file, patella_pose
 from ..geometry.joint_coordinates import joint_coordinates_from_pose
+from .lenhart2015 import lenhart2015_natural_gait
 
 CYCLES_REPRESENTED_TKA = 1_000_000
 """About one year of walking (seed 004)."""
@@ -161,7 +162,7 @@ def _patella_stream(period_s, flexion_times_ns, flexion_rad) -> list:
 
 
 MAKERS = {'dm_fluoro_gait': dm_fluoro_gait, 'dm_simulator_gait': dm_simulator_gait,
-          'force5_patellofemoral': force5_patellofemoral}
+          'force5_patellofemoral': force5_patellofemoral, 'lenhart2015_natural_gait': lenhart2015_natural_gait}
 
 
 def make_bags(out_dir, names=None) -> list[Path]:

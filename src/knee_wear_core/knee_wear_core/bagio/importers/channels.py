@@ -11,7 +11,7 @@ import numpy as np
 
 from ...errors import require
 from ..contract import ACTUATORS, JOINT_STATE
-from .streams import joint_state_message, rounded, source_entry, stamps_ns, write_streams
+from .streams import joint_state_message, rounded, sources, stamps_ns, write_streams
 from .table import SI, quantity_of, read_table
 
 SLOTS = {'length': 'position', 'angle': 'position', 'force': 'effort', 'torque': 'effort'}
@@ -54,5 +54,5 @@ def import_channel_log(path, out, time: str = 'time', units: dict | None = None,
     stream = [(int(t), ACTUATORS, joint_state_message(int(t), names, position[i] if keep_position else [],
                                                       effort[i] if keep_effort else []))
               for i, t in enumerate(stamps)]
-    info = {'units': si, 'time_offset_s': float(times[0]), 'sources': [source_entry(path)], **(metadata or {})}
+    info = {'units': si, 'time_offset_s': float(times[0]), **(metadata or {}), 'sources': sources(metadata, path)}
     return write_streams(out, info, {ACTUATORS: JOINT_STATE}, stream)

@@ -13,7 +13,7 @@ from ...errors import require
 from ...opensim import load_model, read_motion
 from ...opensim.kinematics import coordinate_values, relative_pose
 from ..contract import TRANSFORM_STAMPED
-from .streams import source_entry, stamps_ns, transform_message, write_streams
+from .streams import sources, stamps_ns, transform_message, write_streams
 
 
 @dataclass(frozen=True)
@@ -60,5 +60,5 @@ def import_opensim_motion(motion_path, out, pairs: list[BodyPair], model_path=No
         topics[pair.topic] = TRANSFORM_STAMPED
     info = {'units': {'translation': 'm', 'rotation': 'quaternion'}, 'time_offset_s': float(first),
             'poses': {p.topic: f'{p.child_body} in {p.parent_body} ({Path(model_path).name})' for p in pairs},
-            'sources': [source_entry(motion_path), source_entry(model_path)], **(metadata or {})}
+            **(metadata or {}), 'sources': sources(metadata, motion_path, model_path)}
     return write_streams(out, info, topics, stream)

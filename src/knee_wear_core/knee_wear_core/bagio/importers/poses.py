@@ -15,7 +15,7 @@ from ...errors import require
 from ...geometry.transforms import quaternion_to_matrix
 from ..contract import FLUOROSCOPY, FRAMES, TOPIC_TYPES, TRANSFORM_STAMPED
 from ..schemas import full_type_name
-from .streams import source_entry, stamps_ns, transform_message, write_streams
+from .streams import sources, stamps_ns, transform_message, write_streams
 from .table import Table, read_table
 
 ANGLES = ('rx', 'ry', 'rz')
@@ -97,6 +97,6 @@ def import_pose_csv(path, out, columns: PoseColumns = PoseColumns(), metadata: d
     stamps = stamps_ns(times)
     stream = [(int(t), columns.topic, transform_message(int(t), parent, child, pose)) for t, pose in zip(stamps, poses)]
     info = {'units': {'translation': 'm', 'rotation': 'quaternion'}, 'time_offset_s': float(times[0]),
-            'sources': [source_entry(path)], **(metadata or {})}
+            **(metadata or {}), 'sources': sources(metadata, path)}
     return write_streams(out, info, {columns.topic: TRANSFORM_STAMPED}, stream)
 

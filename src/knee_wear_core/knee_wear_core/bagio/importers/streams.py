@@ -51,6 +51,11 @@ def source_entry(path) -> str:
     return f'{path.name} (sha256 {hashlib.sha256(path.read_bytes()).hexdigest()})'
 
 
+def sources(metadata: dict | None, *paths) -> list[str]:
+    """The metadata's own `sources` (what the numbers are), then each input file by name and sha256."""
+    return list((metadata or {}).get('sources', [])) + [source_entry(path) for path in paths]
+
+
 def write_streams(path, metadata: dict, topics: dict[str, str], stream) -> Path:
     """Write (time_ns, topic, message) items sorted by time, then by topic order."""
     require(bool(stream), f'{path}: nothing to write')
