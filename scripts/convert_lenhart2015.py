@@ -5,7 +5,7 @@ and writes:
 - src/knee_wear_core/knee_wear_core/data/lenhart2015/: each cartilage surface JAM used, in its
   own body's frame (binary STL, metres, triangles in JAM's order) and JAM's per-triangle thickness
   (text, metres, one line per triangle), with the model, the motion and the licences;
-- tests/fixtures/lenhart2015/: JAM's vertices at its six frames (float32, as JAM wrote them),
+- tests/fixtures/lenhart2015/: JAM's vertices at its six frames (float32, as JAM wrote them) and triangles,
   the STL patella and tibia (for checks independent of frame 0), one JAM .vtp file as JAM wrote it.
 The vertices of JAM's frame 0 (t = 1.10 s) are mapped back into the body frames through the
 model's joints at that frame's coordinates (knee_wear_core.opensim). Prints what it checked.
@@ -58,6 +58,7 @@ def convert(source: Path) -> dict:
         assert all(np.array_equal(f.triangles, frames[0].triangles) for f in frames), name
         write_surface(name, local, frames[0].triangles, thickness[0])
         fixture[f'{name}_points'] = np.stack([f.points for f in frames]).astype(np.float32)
+        fixture[f'{name}_triangles'] = frames[0].triangles.astype(np.int32)
         report[name] = {'triangles': len(frames[0].triangles), 'vertices': len(local),
                         'thickness_same_every_frame': bool(np.all(thickness == thickness[0])),
                         'thickness_mm_min_max': [float(thickness[0].min() * 1e3), float(thickness[0].max() * 1e3)],
