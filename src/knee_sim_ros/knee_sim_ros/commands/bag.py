@@ -3,10 +3,13 @@
     knee-sim bag make [--out bags/] [--only NAME ...]   regenerate (byte for byte) from data/
     knee-sim bag info BAG [--json]                      what `ros2 bag info` prints, + rate, metadata
     knee-sim bag check BAG [--require TOPIC ...]        the contract checks the replay runs first
+    knee-sim bag import KIND FILE --out BAG             a lab's pose CSV, channel log or OpenSim motion
 
 No ROS import: bags are read and written by knee_wear_core.bagio.
 """
 import argparse
+
+from . import bag_import
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -20,10 +23,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     check = sub.add_parser('check', help='verify a bag against the stream contract (docs/streams.md)')
     check.add_argument('bag', metavar='BAG')
     check.add_argument('--require', nargs='+', metavar='TOPIC', default=None, help='topics that must be present')
+    bag_import.configure(sub)
 
 
 def run(args) -> int:
-    return {'make': _make, 'info': _info, 'check': _check}[args.action](args)
+    return {'make': _make, 'info': _info, 'check': _check, 'import': bag_import.run}[args.action](args)
 
 
 def _make(args) -> int:

@@ -53,6 +53,8 @@ def pose_in_ancestor(model: Model, body: str, ancestor: str, values: dict[str, n
 
 def joints_between(model: Model, base: str, target: str) -> tuple[str, list[Joint]]:
     """The common ancestor of two bodies and the joints on the path between them."""
+    model.require_body(base)
+    model.require_body(target)
     up_base, up_target = ancestry(model, base), ancestry(model, target)
     common = next(body for body in up_base if body in up_target)
     path = [model.joint_of(b) for b in up_base[:up_base.index(common)]]
@@ -62,8 +64,6 @@ def joints_between(model: Model, base: str, target: str) -> tuple[str, list[Join
 
 def relative_pose(model: Model, base: str, target: str, values: dict[str, np.ndarray]) -> np.ndarray:
     """X_base_target: the target body in the base body's frame, from the joints between them only."""
-    model.require_body(base)
-    model.require_body(target)
     count = len(next(iter(values.values()))) if values else 1
     common, _ = joints_between(model, base, target)
     base_pose = pose_in_ancestor(model, base, common, values, count)
