@@ -11,8 +11,9 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / 'src'
 LAYERS = {
     # a subpackage may import its own modules and those of lower layers only
-    'knee_wear_core': [['errors'], ['geometry'], ['bagio', 'contact'], ['wear'], ['joint'], ['experiments'],
-                       ['run']],
+    # opensim (.osim/.mot kinematics) sits on geometry and under bagio, whose importers read OpenSim motions
+    'knee_wear_core': [['errors'], ['geometry'], ['opensim'], ['bagio', 'contact'], ['wear'], ['joint'],
+                       ['experiments'], ['run']],
     'knee_sim_ros': [['allocator'], ['parameters'], ['messages'], ['nodes'], ['commands'], ['cli']],
 }
 
