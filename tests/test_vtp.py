@@ -83,3 +83,19 @@ def test_refuses_what_is_not_triangle_polydata(tmp_path):
         read_vtp(tmp_path / 'half.vtp')
     with pytest.raises(InputError, match='missing.vtp: no such file'):
         read_vtp(tmp_path / 'missing.vtp')
+
+
+def test_per_frame_and_per_step_maps_use_jams_names_in_si(tmp_path):
+    from knee_wear_core.geometry.vtp import map_path, write_maps
+    mesh, _ = icosphere()
+    count = len(mesh.faces)
+    maps = {'pressure': np.full(count, 2e6), 'proximity': np.zeros(count), 'thickness': np.full(count, 0.003),
+            'wear': np.full(count, 1e-6), 'creep': np.full(count, 2e-6), 'damage': np.full(count, 3e-6)}
+    for kind, index in (('frame', 3), ('step', 10)):
+        out = write_maps(map_path(tmp_path, 'tibia_cartilage', kind, index), mesh.vertices, mesh.faces, maps)
+        assert out.name == f'tibia_cartilage_{kind}_{index:04d}.vtp'
+        got = read_vtp(out).cell_data
+        assert list(got) == ['tri.pressure', 'tri.proximity', 'tri.thickness', 'tri.wear', 'tri.creep', 'tri.damage']
+        assert got['tri.pressure'][0] == 2e6
+    with pytest.raises(InputError, match="unknown map wear_dpth"):
+        write_maps(tmp_path / 'x.vtp', mesh.vertices, mesh.faces, {'wear_dpth': np.zeros(count)})

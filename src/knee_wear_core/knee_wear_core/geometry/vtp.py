@@ -185,3 +185,23 @@ def write_vtp(path, mesh: PolyData) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(''.join(lines))
     return path
+
+
+MAPS = {'pressure': 'tri.pressure', 'proximity': 'tri.proximity', 'thickness': 'tri.thickness',
+        'wear': 'tri.wear', 'creep': 'tri.creep', 'damage': 'tri.damage'}
+"""Per-triangle maps by field name -> cell array name, SI (Pa, m), named as OpenSim-JAM names its
+own (tri.pressure, tri.proximity, tri.thickness) so ParaView state files apply to both."""
+
+
+def map_path(directory, surface: str, kind: str, index: int) -> Path:
+    """`DIR/<surface>_<frame|step>_<index>.vtp`: one file per contact frame or per wear step."""
+    require(kind in ('frame', 'step'), f'vtp map kind {kind!r}: frame or step')
+    return Path(directory) / f'{surface}_{kind}_{index:04d}.vtp'
+
+
+def write_maps(path, points, triangles, maps: dict[str, np.ndarray]) -> Path:
+    """One surface's per-triangle maps (keys of MAPS) as a .vtp; an unknown map name is refused."""
+    unknown = [name for name in maps if name not in MAPS]
+    require(not unknown, f'{path}: unknown map {", ".join(unknown)} (known: {", ".join(MAPS)})')
+    cells = {MAPS[name]: np.asarray(values, float) for name, values in maps.items()}
+    return write_vtp(path, PolyData(np.asarray(points, float), np.asarray(triangles), cells))
