@@ -160,3 +160,16 @@ def test_model_reads_lenhart_joints_and_its_splines_pass_their_knots():
     assert left.axes[4].function(knots)[:3] == pytest.approx([-0.403959, -0.404425, -0.40548])
     hip = model.joint_of('femur_r')
     assert hip.parent_body == 'pelvis' and hip.parent_offset[:3, 3] == pytest.approx([-0.056276, -0.07849, 0.07726])
+
+
+def test_a_weld_alone_gives_its_offset_and_the_knee_joint_its_spatial_transform():
+    from knee_wear_core.opensim.kinematics import relative_pose
+    model = load_model(data_file('lenhart2015', 'lenhart2015.osim'))
+    weld = relative_pose(model, 'femur_r', 'femur_distal_r', {}, 3)
+    assert weld.shape == (3, 4, 4) and weld[2, :3, 3] == pytest.approx([-0.00600005, -0.404425, -0.00126524])
+    q = {'knee_flex_r': np.array([0.3]), 'knee_add_r': np.array([0.05]), 'knee_rot_r': np.array([-0.1]),
+         'knee_tx_r': np.array([0.001]), 'knee_ty_r': np.array([-0.4]), 'knee_tz_r': np.array([0.002])}
+    tibia = relative_pose(model, 'femur_distal_r', 'tibia_proximal_r', q)[0]
+    # rotation1 about z with LinearFunction -1 0, then x, then y (body-fixed); translations in the femur frame
+    assert np.allclose(tibia[:3, :3], rotation_z(-0.3) @ rotation_x(0.05) @ rotation_y(-0.1), atol=1e-15)
+    assert np.allclose(tibia[:3, 3], [0.001, -0.4, 0.002], atol=1e-15)

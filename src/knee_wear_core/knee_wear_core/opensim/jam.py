@@ -20,7 +20,7 @@ def ground_poses(model: Model, motion: Motion, body: str, times_s) -> np.ndarray
     off = [abs(motion.times_s[r] - t) for r, t in zip(rows, np.atleast_1d(times_s))]
     require(max(off) < 1e-3, f'{motion.path}: no row within 1 ms of {np.atleast_1d(times_s)[int(np.argmax(off))]} s')
     values = coordinate_values(model, motion, GROUND, body)
-    return relative_pose(model, GROUND, body, values)[rows]
+    return relative_pose(model, GROUND, body, values, len(motion.times_s))[rows]
 
 
 def into_body(points_ground: np.ndarray, body_in_ground: np.ndarray) -> np.ndarray:

@@ -62,9 +62,13 @@ def joints_between(model: Model, base: str, target: str) -> tuple[str, list[Join
     return common, path
 
 
-def relative_pose(model: Model, base: str, target: str, values: dict[str, np.ndarray]) -> np.ndarray:
-    """X_base_target: the target body in the base body's frame, from the joints between them only."""
-    count = len(next(iter(values.values()))) if values else 1
+def relative_pose(model: Model, base: str, target: str, values: dict[str, np.ndarray],
+                  count: int | None = None) -> np.ndarray:
+    """X_base_target (count, 4, 4): the target body in the base body's frame, from the joints between them only.
+
+    count defaults to the length of the coordinate values (1 where the path has no coordinates).
+    """
+    count = count if count is not None else len(next(iter(values.values()))) if values else 1
     common, _ = joints_between(model, base, target)
     base_pose = pose_in_ancestor(model, base, common, values, count)
     return np.linalg.inv(base_pose) @ pose_in_ancestor(model, target, common, values, count)

@@ -15,6 +15,7 @@ from .streams import joint_state_message, rounded, sources, stamps_ns, write_str
 from .table import SI, quantity_of, read_table
 
 SLOTS = {'length': 'position', 'angle': 'position', 'force': 'effort', 'torque': 'effort'}
+SLOT_OF_SI_UNIT = {SI[quantity]: slot for quantity, slot in SLOTS.items()}
 
 
 def read_channels(path, time: str = 'time', units: dict | None = None, rename: dict | None = None,
@@ -46,7 +47,7 @@ def import_channel_log(path, out, time: str = 'time', units: dict | None = None,
     """Write the channel log as /knee_sim/actuators JointState messages in a new bag at `out`."""
     times, values, si = read_channels(path, time, units, rename, time_unit)
     names = list(values)
-    slots = {name: SLOTS[{'m': 'length', 'rad': 'angle', 'N': 'force', 'N m': 'torque'}[si[name]]] for name in names}
+    slots = {name: SLOT_OF_SI_UNIT[si[name]] for name in names}
     position = np.stack([rounded(values[n]) if slots[n] == 'position' else np.full(len(times), np.nan) for n in names], 1)
     effort = np.stack([rounded(values[n]) if slots[n] == 'effort' else np.full(len(times), np.nan) for n in names], 1)
     keep_position, keep_effort = 'position' in slots.values(), 'effort' in slots.values()

@@ -40,7 +40,7 @@ def motion_poses(motion_path, model_path, pair: BodyPair, start_s=None, stop_s=N
     keep &= motion.times_s <= (stop_s if stop_s is not None else np.inf) + 1e-9
     require(bool(keep.any()), f'{motion_path}: no rows between {start_s} and {stop_s} s')
     values = coordinate_values(model, motion, pair.parent_body, pair.child_body)
-    poses = relative_pose(model, pair.parent_body, pair.child_body, values)
+    poses = relative_pose(model, pair.parent_body, pair.child_body, values, len(motion.times_s))
     return motion.times_s[keep], poses[keep]
 
 

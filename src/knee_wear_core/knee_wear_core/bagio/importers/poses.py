@@ -51,7 +51,7 @@ def axis_rotation(axis: str, angles: np.ndarray) -> np.ndarray:
 def _rotations(table: Table, columns: PoseColumns) -> np.ndarray:
     names = columns.rotation or (QUATERNION if all(q in table.names for q in QUATERNION) else ANGLES)
     if len(names) == 4:
-        q = np.stack([table.rows[:, _index(table, n)] for n in names], axis=1)
+        q = np.stack([table.values(n) for n in names], axis=1)
         norms = np.linalg.norm(q, axis=1)
         bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-3)
         require(bad.size == 0, f'{table.path}: row {int(table.line_numbers[bad[0]]) if bad.size else 0}, columns '
@@ -67,11 +67,6 @@ def _rotations(table: Table, columns: PoseColumns) -> np.ndarray:
     for axis in order:
         result = result @ axis_rotation(axis, angles[names['xyz'.index(axis)]])
     return result
-
-
-def _index(table: Table, name: str) -> int:
-    require(name in table.names, f'{table.path}: missing column {name!r} (columns: {", ".join(table.names)})')
-    return table.names.index(name)
 
 
 def read_poses(path, columns: PoseColumns = PoseColumns()) -> tuple[np.ndarray, np.ndarray, Table]:

@@ -33,13 +33,18 @@ class Table:
     directives: dict[str, str]
     line_numbers: np.ndarray  # of each row in the file, 1-based
 
+    def values(self, name: str) -> np.ndarray:
+        """One column as written."""
+        require(name in self.names, f'{self.path}: missing column {name!r} (columns: {", ".join(self.names)})')
+        return self.rows[:, self.names.index(name)]
+
     def column(self, name: str, unit: str | None, quantity: str | None = None) -> np.ndarray:
         """One column in SI; the unit from the option, else from the header."""
-        require(name in self.names, f'{self.path}: missing column {name!r} (columns: {", ".join(self.names)})')
+        values = self.values(name)
         unit = unit or self.units.get(name)
         require(unit is not None, f'{self.path}: column {name}: no unit (write it in the header, `{name} [unit]`, '
                 'or give it as an option)')
-        return self.rows[:, self.names.index(name)] * factor(unit, quantity, f'{self.path}: column {name}')
+        return values * factor(unit, quantity, f'{self.path}: column {name}')
 
     def increasing(self, times: np.ndarray, name: str) -> None:
         steps = np.flatnonzero(np.diff(times) <= 0)
