@@ -173,3 +173,25 @@ def test_a_weld_alone_gives_its_offset_and_the_knee_joint_its_spatial_transform(
     # rotation1 about z with LinearFunction -1 0, then x, then y (body-fixed); translations in the femur frame
     assert np.allclose(tibia[:3, :3], rotation_z(-0.3) @ rotation_x(0.05) @ rotation_y(-0.1), atol=1e-15)
     assert np.allclose(tibia[:3, 3], [0.001, -0.4, 0.002], atol=1e-15)
+
+
+def test_an_opensim3_style_motion_in_degrees_gives_the_same_poses(tmp_path):
+    """Plain coordinate names and inDegrees=yes, as older .mot files have them."""
+    from knee_wear_core.bagio.importers.opensim_motion import motion_poses
+    from knee_wear_core.opensim import read_motion
+    source, model = data_file('lenhart2015', 'fluoro_kinematics.mot'), data_file('lenhart2015', 'lenhart2015.osim')
+    motion = read_motion(source)
+    names = ['knee_flex_r', 'knee_add_r', 'knee_rot_r', 'knee_tx_r', 'knee_ty_r', 'knee_tz_r']
+    columns = [motion.columns[f'/jointset/knee_r/{n}/value'] for n in names]
+    columns = [np.degrees(c) if i < 3 else c for i, c in enumerate(columns)]
+    rows = '\n'.join('\t'.join(repr(float(v)) for v in row) for row in np.column_stack([motion.times_s, *columns]))
+    old = write(tmp_path, 'old.mot', 'knee only\nversion=1\ninDegrees=yes\nendheader\ntime\t' + '\t'.join(names)
+                + '\n' + rows + '\n')
+    pair = PAIRS[0]
+    assert np.allclose(motion_poses(old, model, pair)[1], motion_poses(source, model, pair)[1], atol=1e-12)
+
+
+def test_channel_log_bag_reads_the_same_in_rosbags_and_mcap_ros2(tmp_path):
+    bag = import_channel_log(write(tmp_path, 'log.csv', LOG), tmp_path / 'bag')
+    for theirs in (with_rosbags(bag), with_mcap_ros2(bag)):
+        assert theirs == ours(bag)
