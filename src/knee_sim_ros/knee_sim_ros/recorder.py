@@ -35,6 +35,7 @@ class OutputRecorder(Node):
         self._curves = {}
         self._frames = frames_per_cycle
         self._sizes = sizes
+        self.tap = None                  # also given every message: tap(topic, bytes, receive time ns)
         for topic, (cls, type_name, latched) in topics.items():
             self.writer.add_channel(topic, type_name, qos=None, definition=definition(type_name))
             self.counts[topic] = 0
@@ -47,6 +48,8 @@ class OutputRecorder(Node):
             self.writer.write(topic, now, data)
             self.counts[topic] += 1
             self.last[topic] = data
+        if self.tap is not None:
+            self.tap(topic, data, now)
         if topic.endswith('/elements') or topic.endswith('/summary'):
             kind = 'pressure' if topic.endswith('/elements') else 'summary'
             curves = self._curves.setdefault(topic.split('/')[3], {'pressure': deque(maxlen=self._frames),

@@ -50,6 +50,7 @@ class ReplayNode(Node):
         self.stats = []  # (publish wall ns - scheduled wall ns) per message
         self.published = {}  # topic -> messages published so far
         self.backpressure = None  # in-process use: a callable, False while the consumer is too far behind
+        self.tap = None  # in-process use: also given each published message, tap(topic, bytes, wall time ns)
         self.finished = threading.Event()
         self._lock = threading.Condition()
         self._stop = False
@@ -164,7 +165,10 @@ class ReplayNode(Node):
             if self._stop or not self.context.ok():
                 return False
             raise
-        self.stats.append(time.time_ns() - target_ns)
+        now = time.time_ns()
+        self.stats.append(now - target_ns)
+        if self.tap is not None:
+            self.tap(message.channel.topic, message.data, now)
         self.published[message.channel.topic] = self.published.get(message.channel.topic, 0) + 1
         return True
 

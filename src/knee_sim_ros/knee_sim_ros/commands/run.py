@@ -19,6 +19,8 @@ CHECK_S = 0.02        # how often the graph's progress and end are looked at
 
 def configure(parser: argparse.ArgumentParser) -> None:
     simulate.configure(parser)
+    parser.add_argument('--live', nargs='?', const='127.0.0.1:8765', metavar='[HOST:]PORT',
+                        help='serve every topic live to Foxglove at ws://HOST:PORT (default 127.0.0.1:8765)')
     for action in parser._actions:
         if action.dest == 'rate':
             action.help = 'playback rate (bag seconds per wall second, default 1)'
@@ -31,6 +33,10 @@ def run(args) -> int:
     from knee_wear_core.errors import require
     from knee_wear_core.report import start_pictures, write_outputs
 
+    from ..live import graph as live_graph
+    from ..live.server import parse_address
+    if args.live:
+        parse_address(args.live)  # a bad address is refused before the run begins
     from .workers import EarlyPool
     with EarlyPool(args) as early:  # after those imports, before rclpy's: forked, the workers share them
         from ..entry import freeze_heap
@@ -41,11 +47,12 @@ def run(args) -> int:
         progress = Progress('run', job.config.step_count)
         pool = early.match(job.config)
         graph = Graph(job, pool)
-        drawing = None
+        drawing, live = None, None
         try:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
             require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
             graph.add_replay(args.rate, loops=-(-job.config.step_count // per_pass))
+            live = live_graph.start(args.live, graph)  # its threads start after the workers are forked
             freeze_heap()
             graph.spin(progress)
             # the painters draw while the graph shuts down
@@ -53,6 +60,8 @@ def run(args) -> int:
         finally:
             progress.close()
             graph.close()
+            if live is not None:
+                live.close()
         summary = pipeline.summary(job.config, graph.wear.joint, graph.wear.state, graph.contact.frames_out)
         summary['wall_time_s'] = time.perf_counter() - start
         written = write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves, pool, drawing)

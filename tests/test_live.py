@@ -1,0 +1,175 @@
+"""`knee-sim run --live`: a real WebSocket client on loopback gets what outputs.mcap holds, and a
+client that stops reading does not hold the run up.
+
+The client (tests/foxglove_ws.py) speaks the Foxglove WebSocket protocol over the `websockets`
+package and decodes what it receives with rosbags from the advertised schema text only.
+"""
+import asyncio
+import json
+import os
+import re
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from foxglove_ws import channels, connect, receive_until_closed, same_values, subscribe, typestore_of
+from rosgraph import _domain
+
+KNEE_SIM = Path(sys.executable).with_name('knee-sim')
+SMALL = ['--steps', '2', '--set', 'grid_per_compartment=12', '--rate', '4']
+ELEMENTS = '/knee_sim/contact/tibial_insert/elements'
+MESH = '/knee_sim/wear/tibial_insert/mesh'
+POSE = '/knee_sim/contact/solved_pose'
+STREAM = '/knee_sim/fluoroscopy'
+WATCHED = {ELEMENTS, MESH, STREAM, '/tf', '/tf_static'}
+
+
+class LiveRun:
+    """`knee-sim run --live 127.0.0.1:0` (the system picks a free port; the command prints its URL)."""
+
+    def __init__(self, out: Path):
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(_domain()),
+                   MPLBACKEND='Agg')
+        self.out, self.start = out, time.perf_counter()
+        self.job = subprocess.Popen([str(KNEE_SIM), 'run', *SMALL, '--out', str(out), '--live', '127.0.0.1:0'],
+                                    env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.lines, self._url = [], threading.Event()
+        threading.Thread(target=self._drain, daemon=True).start()
+        self._ended = threading.Thread(target=self._wait, daemon=True)
+        self._ended.start()
+
+    def _wait(self):  # the command's own wall time, however long a client takes to drain its socket
+        self.job.wait()
+        self.wall_s = time.perf_counter() - self.start
+
+    def _drain(self):  # read stderr to the end, so the command never blocks on a full pipe
+        for line in self.job.stderr:
+            self.lines.append(line)
+            if 'live view: ws://' in line:  # after the progress bar's carriage return
+                self._url.set()
+
+    def url(self) -> str:
+        assert self._url.wait(120), ''.join(self.lines)[-3000:]
+        return next(re.search(r'live view: (ws://\S+)', line).group(1) for line in self.lines if 'live view: ws://' in line)
+
+    def finish(self) -> dict:
+        self.job.stdout.read()
+        assert self.job.wait(timeout=300) == 0, ''.join(self.lines)[-3000:]
+        self._ended.join()
+        assert not any('Traceback' in line for line in self.lines), ''.join(self.lines)[-3000:]
+        return json.loads((self.out / 'summary.json').read_text())
+
+
+def recorded(mcap: Path) -> tuple[dict, dict]:
+    """topic -> decoded messages, and topic -> schema text, of outputs.mcap by rosbags."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    messages = {}
+    with AnyReader([mcap], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        for connection, _, raw in reader.messages():
+            messages.setdefault(connection.topic, []).append(reader.deserialize(raw, connection.msgtype))
+        schemas = {c.topic: c.msgdef.data for c in reader.connections}
+    return messages, schemas
+
+
+def by_stamp(messages) -> dict:
+    out = {}
+    for message in messages:
+        out.setdefault((message.header.stamp.sec, message.header.stamp.nanosec), []).append(message)
+    return out
+
+
+def equal_to_one_of(message, candidates) -> bool:
+    for candidate in candidates:
+        try:
+            same_values(message, candidate)
+            return True
+        except AssertionError:
+            pass
+    return False
+
+
+@pytest.fixture(scope='module')
+def watched(tmp_path_factory):
+    """A short run watched by a client that reads everything it subscribed to."""
+    run = LiveRun(tmp_path_factory.mktemp('live') / 'out')
+
+    async def watch():
+        ws = await connect(run.url())
+        info, advertised = await channels(ws, WATCHED)
+        got = await receive_until_closed(ws, await subscribe(ws, advertised, WATCHED))
+        return info, advertised, got
+    info, advertised, got = asyncio.run(watch())
+    summary = run.finish()
+    return run, summary, info, advertised, got
+
+
+def test_a_client_gets_the_clouds_worn_mesh_streams_and_tf_as_outputs_mcap_holds_them(watched):
+    run, summary, info, advertised, got = watched
+    messages, schemas = recorded(run.out / 'outputs.mcap')
+    store = typestore_of(advertised.values())
+    decoded = {topic: [store.deserialize_cdr(data, advertised[topic]['schemaName']) for _, data in got[topic]]
+               for topic in WATCHED}
+    counts = {topic: len(v) for topic, v in decoded.items()}
+    print(f'\nreceived {counts}; recorded {ELEMENTS}: {len(messages[ELEMENTS])}, {MESH}: {len(messages[MESH])}')
+    for topic in (ELEMENTS, MESH):  # the schema Foxglove gets is the one rosbag2 (and outputs.mcap) holds
+        assert advertised[topic]['schema'] == schemas[topic], topic
+    assert advertised[ELEMENTS]['schemaName'] == 'sensor_msgs/msg/PointCloud2'
+    # element clouds: at least the last cycle's, each the recorded cloud of its stamp, value for value
+    assert counts[ELEMENTS] >= 101 and summary['frames'] == len(messages[ELEMENTS]) == 2 * 101
+    recorded_clouds = by_stamp(messages[ELEMENTS])
+    for cloud in decoded[ELEMENTS]:
+        stamp = (cloud.header.stamp.sec, cloud.header.stamp.nanosec)
+        assert equal_to_one_of(cloud, recorded_clouds[stamp]), stamp
+    assert any(f.name == 'pressure' for f in decoded[ELEMENTS][-1].fields) and decoded[ELEMENTS][-1].width > 0
+    # worn mesh (latched): the last one received is the final worn surface recorded
+    assert counts[MESH] >= 1 and all(equal_to_one_of(m, messages[MESH]) for m in decoded[MESH])
+    same_values(decoded[MESH][-1], messages[MESH][-1])
+    # /tf: each holds the solved pose of its stamp; /tf_static came (latched) and places nothing for DM
+    poses = by_stamp(messages[POSE])
+    assert counts['/tf'] >= 101
+    for tf in decoded['/tf']:
+        (transform,) = tf.transforms
+        stamp = (transform.header.stamp.sec, transform.header.stamp.nanosec)
+        assert equal_to_one_of(transform, poses[stamp]), stamp
+    assert counts['/tf_static'] >= 1 and decoded['/tf_static'][-1].transforms == []
+    # the replayed stream: every sample is one of the bag's
+    from knee_wear_core.bagio import open_bag
+    from rosbags.typesys import Stores, get_typestore
+    bag = open_bag(Path(__file__).resolve().parents[1] / 'bags' / 'dm_fluoro_gait')
+    jazzy = get_typestore(Stores.ROS2_JAZZY)
+    samples = by_stamp(jazzy.deserialize_cdr(bytes(m.data), m.channel.type) for m in bag.messages([STREAM]))
+    assert counts[STREAM] >= 100
+    for sample in decoded[STREAM]:
+        stamp = (sample.header.stamp.sec, sample.header.stamp.nanosec)
+        assert equal_to_one_of(sample, samples[stamp]), stamp
+
+
+def test_a_client_that_stops_reading_does_not_hold_the_run_up(watched, tmp_path):
+    reference, reference_summary = watched[0], watched[1]
+    run = LiveRun(tmp_path / 'out')
+
+    async def stall():
+        small = socket.create_connection(urlparse_port(run.url()))
+        small.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # the kernel holds little for it either
+        ws = await connect(run.url(), sock=small, max_queue=1)
+        info, advertised = await channels(ws, WATCHED)  # the server advertises every channel at once
+        await subscribe(ws, advertised, set(advertised))
+        await asyncio.get_running_loop().run_in_executor(None, run.job.wait)  # reads nothing meanwhile
+        ws.transport.abort()
+    asyncio.run(stall())
+    summary = run.finish()
+    print(f'\nwall time with a stalled client {run.wall_s:.1f} s, with a reading one {reference.wall_s:.1f} s; '
+          f'(same steps and summary)')
+    assert {k: v for k, v in summary.items() if k != 'wall_time_s'} == \
+        {k: v for k, v in reference_summary.items() if k != 'wall_time_s'}
+    assert run.wall_s < 3 * reference.wall_s  # loose: a stalled graph would wait out its 60 s stall limit
+
+
+def urlparse_port(url: str) -> tuple[str, int]:
+    host, port = url.removeprefix('ws://').rsplit(':', 1)
+    return host, int(port)
