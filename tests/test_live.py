@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from foxglove_ws import channels, connect, receive_until_closed, same_values, subscribe, typestore_of
+from foxglove_ws import channels, connect, message_data, receive_until_closed, same_values, subscribe, typestore_of
 from rosgraph import _domain
 
 KNEE_SIM = Path(sys.executable).with_name('knee-sim')
@@ -173,3 +173,51 @@ def test_a_client_that_stops_reading_does_not_hold_the_run_up(watched, tmp_path)
 def urlparse_port(url: str) -> tuple[str, int]:
     host, port = url.removeprefix('ws://').rsplit(':', 1)
     return host, int(port)
+
+
+def test_the_bridge_serves_a_graph_started_with_ros2_run(tmp_path):
+    """`knee-sim live` beside a replay_node: the stream and the latched experiment metadata, read
+    from DDS only once the client subscribes, decode to the bag's messages."""
+    import signal
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(_domain()))
+    bin_dir = Path(sys.executable).parent
+    bag = Path(__file__).resolve().parents[1] / 'bags' / 'dm_fluoro_gait'
+    replay = subprocess.Popen([str(bin_dir / 'replay_node'), '--ros-args', '-p', f'bag:={bag}', '-p', 'loop:=true'],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    bridge = subprocess.Popen([str(KNEE_SIM), 'live', '127.0.0.1:0'], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True)
+    try:
+        url = next(re.search(r'live view: (ws://\S+)', line).group(1) for line in bridge.stderr
+                   if 'live view: ws://' in line)
+        topics = {STREAM, '/knee_sim/experiment'}
+
+        async def watch():
+            ws = await connect(url)
+            info, advertised = await channels(ws, topics)
+            subscriptions = await subscribe(ws, advertised, topics)
+            got = {t: [] for t in topics}
+            async with asyncio.timeout(60):
+                while len(got[STREAM]) < 200 or not got['/knee_sim/experiment']:
+                    frame = await ws.recv()
+                    if isinstance(frame, bytes):  # text frames: topics the bridge advertises later
+                        subscription, _, payload = message_data(frame)
+                        got[subscriptions[subscription]['topic']].append(payload)
+            await ws.close()
+            return advertised, got
+        advertised, got = asyncio.run(watch())
+    finally:
+        for job in (bridge, replay):
+            job.send_signal(signal.SIGINT)
+        codes = [job.wait(timeout=30) for job in (bridge, replay)]
+    assert codes[0] == 0
+    store = typestore_of(advertised[t] for t in topics)
+    from knee_wear_core.bagio import open_bag
+    from rosbags.typesys import Stores, get_typestore
+    opened = open_bag(bag)
+    jazzy = get_typestore(Stores.ROS2_JAZZY)
+    samples = by_stamp(jazzy.deserialize_cdr(bytes(m.data), m.channel.type) for m in opened.messages([STREAM]))
+    for payload in got[STREAM]:
+        sample = store.deserialize_cdr(payload, advertised[STREAM]['schemaName'])
+        assert equal_to_one_of(sample, samples[(sample.header.stamp.sec, sample.header.stamp.nanosec)])
+    experiment = store.deserialize_cdr(got['/knee_sim/experiment'][0], 'std_msgs/msg/String')
+    assert json.loads(experiment.data) == json.loads(json.dumps(opened.metadata, sort_keys=True, default=str))

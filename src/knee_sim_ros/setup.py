@@ -27,6 +27,7 @@ setup(
             'replay_node = knee_sim_ros.replay_node:main',
             'contact_node = knee_sim_ros.contact_node:main',
             'wear_node = knee_sim_ros.wear_node:main',
+            'live_bridge = knee_sim_ros.live.bridge:main',
         ],
     },
 )

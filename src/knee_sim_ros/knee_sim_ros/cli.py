@@ -18,6 +18,7 @@ SUBCOMMANDS = {
     'bag': ('knee_sim_ros.commands.bag', 'make and inspect MCAP experiment bags'),
     'simulate': ('knee_sim_ros.commands.simulate', 'contact and wear over a bag, engines only (no ROS)'),
     'run': ('knee_sim_ros.commands.run', 'replay a bag through the ROS 2 node graph (main job)'),
+    'live': ('knee_sim_ros.commands.live', 'serve a running graph\'s topics to Foxglove (WebSocket)'),
 }
 
 

@@ -83,8 +83,9 @@ class LiveServer:
         if channel is not None and channel.has_sinks():
             channel.log(bytes(data), log_time=log_time_ns)
 
-    def topics(self) -> set[str]:
-        return set(self._channels)
+    def latest(self, topic: str):
+        """(bytes, log time) of a latched topic's latest message, or None."""
+        return self._latched.get(topic)
 
     # ---------------------------------------------------------------- the server's callbacks
 
