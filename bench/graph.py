@@ -11,6 +11,9 @@ The JSON also holds a machine reference measured before and after the runs: one 
 solved in one process (reference_cycle_s_*), so runs on a VM whose speed drifts can be compared,
 and the steady-state factor: bag time over wall time of the cycles a run of 2S steps has beyond
 one of S (start-up and pictures cancel out), what a long replay approaches.
+The live view's cost: the same run with `--live` and no client, and with one client (in this
+process, on loopback) subscribed to every topic and reading everything, as ratios of their
+real-time factors to the run's without `--live` (target: within 5 %).
 Run:
     .venv/bin/python bench/graph.py [--rate R] [--repeats N]
 """
@@ -25,6 +28,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
+sys.path.insert(1, str(Path(__file__).resolve().parents[1] / 'tests'))  # the protocol client of the tests
 from common import best_time_s, emit  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -43,6 +47,48 @@ def timed(command: list[str]) -> tuple[float, dict]:
         sys.exit(f'{" ".join(command)} failed:\n{done.stderr[-3000:]}')
     out = Path(command[command.index('--out') + 1])
     return wall, json.loads((out / 'summary.json').read_text())
+
+
+def timed_live(command: list[str], watch: bool) -> tuple[float, dict, dict]:
+    """Wall time and summary of a `--live 127.0.0.1:0` run, and what a client subscribed to every
+    topic received (messages, bytes) if `watch`; the client reads until the run closes it."""
+    import asyncio
+    import re
+    import threading
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', MPLBACKEND='Agg')
+    start = time.perf_counter()
+    job = subprocess.Popen([*command, '--live', '127.0.0.1:0'], env=env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.PIPE, text=True)
+    lines, found, received = [], threading.Event(), {'messages': 0, 'bytes': 0}
+
+    def drain():
+        for line in job.stderr:
+            lines.append(line)
+            if 'live view: ws://' in line:
+                found.set()
+    threading.Thread(target=drain, daemon=True).start()
+
+    async def client(url):
+        from foxglove_ws import connect, receive_all, subscribe
+        ws = await connect(url)
+        info, advertised = await channels_now(ws)
+        await subscribe(ws, advertised, set(advertised))
+        await receive_all(ws, received)
+    if watch and found.wait(120):
+        url = re.search(r'live view: (ws://\S+)', next(line for line in lines if 'live view: ws://' in line)).group(1)
+        asyncio.run(client(url))
+    job.wait()
+    wall = time.perf_counter() - start
+    if job.returncode != 0:
+        sys.exit(f'{" ".join(command)} --live failed:\n{"".join(lines)[-3000:]}')
+    out = Path(command[command.index('--out') + 1])
+    return wall, json.loads((out / 'summary.json').read_text()), received
+
+
+async def channels_now(ws):
+    """serverInfo and every channel the run advertises (all at once, as it connects)."""
+    from foxglove_ws import channels
+    return await channels(ws, {'/knee_sim/contact/solved_pose', '/tf'})
 
 
 def same_summary(a: dict, b: dict) -> bool:
@@ -117,6 +163,7 @@ def main() -> None:
     parser.add_argument('--repeats', type=int, default=3, help='runs of each command (default 3)')
     args = parser.parse_args()
     sims, runs, longs, equal = [], [], [], []
+    quiet_lives, watched_lives, received = [], [], []
     reference_before = reference_cycle_s()
     steps = ['--steps', str(STEPS)]
     with tempfile.TemporaryDirectory() as tmp:
@@ -126,6 +173,15 @@ def main() -> None:
                                    '--out', f'{tmp}/run{k}'])
             long_wall, _ = timed([str(KNEE_SIM), 'run', str(BAG), *COMMON, '--steps', str(2 * STEPS),
                                   '--rate', str(args.rate), '--out', f'{tmp}/long{k}'])
+            run_command = [str(KNEE_SIM), 'run', str(BAG), *COMMON, *steps, '--rate', str(args.rate)]
+            quiet_wall, quiet = timed_live([*run_command, '--out', f'{tmp}/quiet{k}'], watch=False)
+            watched_wall, watched, got = timed_live([*run_command, '--out', f'{tmp}/watched{k}'], watch=True)
+            quiet_lives.append(quiet_wall)
+            watched_lives.append(watched_wall)
+            received.append(got)
+            equal.append(same_summary(run, quiet) and same_summary(run, watched))
+            print(f'repeat {k + 1}: run --live, no client {quiet_wall:.2f} s; one client reading every topic '
+                  f'{watched_wall:.2f} s ({got["messages"]} messages, {got["bytes"] / 1e6:.1f} MB)')
             sims.append(sim_wall)
             runs.append(run_wall)
             longs.append(long_wall)
@@ -144,6 +200,10 @@ def main() -> None:
     steady = STEPS * period / extra if extra > 0 else float('nan')
     print(f'steady state: {STEPS} more cycles take {extra:.2f} s, {steady:.2f} times real time '
           f'(start-up and pictures cancel out)')
+    live_quiet = run_wall / statistics.median(quiet_lives)        # real-time factor over the run's
+    live_watched = run_wall / statistics.median(watched_lives)
+    print(f'--live: real-time factor {live_quiet:.3f} of the run without it with no client, {live_watched:.3f} '
+          f'with one client subscribed to everything (target >= 0.95)')
     reference_after = reference_cycle_s()
     print(f'machine reference: one contact cycle in one process takes {reference_before:.3f} s before the runs, '
           f'{reference_after:.3f} s after')
@@ -154,7 +214,10 @@ def main() -> None:
           'bag_time_s': bag_time, 'rate': args.rate, 'elements': 5095, 'steps': run['steps'],
           'contact_workers': 2, 'summaries_equal': all(equal), 'embree_two_threads_over_serial': threads,
           'steady_state_real_time_factor': steady, 'run_2s_walls_s': longs,
-          'reference_cycle_s_before': reference_before, 'reference_cycle_s_after': reference_after})
+          'reference_cycle_s_before': reference_before, 'reference_cycle_s_after': reference_after,
+          'live_no_client_rtf_ratio': live_quiet, 'live_one_client_rtf_ratio': live_watched,
+          'live_no_client_walls_s': quiet_lives, 'live_one_client_walls_s': watched_lives,
+          'live_client_received': received})
 
 
 if __name__ == '__main__':

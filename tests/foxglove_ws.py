@@ -86,3 +86,15 @@ def same_values(a, b, path='') -> None:
             same_values(x, y, f'{path}[{i}]')
     else:
         assert a == b, path
+
+
+async def receive_all(ws, counts: dict) -> None:
+    """Read and count (messages, bytes) every message frame until the server closes."""
+    import websockets
+    try:
+        async for frame in ws:
+            if isinstance(frame, bytes):
+                counts['messages'] += 1
+                counts['bytes'] += len(frame)
+    except websockets.ConnectionClosedError:
+        pass

@@ -221,3 +221,37 @@ def test_the_bridge_serves_a_graph_started_with_ros2_run(tmp_path):
         assert equal_to_one_of(sample, samples[(sample.header.stamp.sec, sample.header.stamp.nanosec)])
     experiment = store.deserialize_cdr(got['/knee_sim/experiment'][0], 'std_msgs/msg/String')
     assert json.loads(experiment.data) == json.loads(json.dumps(opened.metadata, sort_keys=True, default=str))
+
+
+def test_the_shipped_layout_names_topics_fields_and_summary_keys_the_run_publishes(watched):
+    """docs/foxglove_layout.json against a real run's outputs.mcap: every DM topic of its panels is
+    recorded, each cloud's colour field is one of its fields, each plot's status and key are in the
+    summaries; the patellofemoral topics are ones the graph publishes for those surfaces."""
+    from types import SimpleNamespace
+
+    from knee_sim_ros.rosgraph_params import output_topics
+    layout = json.loads((Path(__file__).resolve().parents[1] / 'docs' / 'foxglove_layout.json').read_text())
+    messages, _ = recorded(watched[0].out / 'outputs.mcap')
+    pf = output_topics(SimpleNamespace(surfaces=[SimpleNamespace(name=n) for n in ('patella', 'trochlea')]))
+    panels = layout['configById']
+    shown = {t: v for p in panels.values() if 'topics' in p for t, v in p['topics'].items()}
+    assert set(shown) >= {ELEMENTS, '/knee_sim/wear/tibial_insert/marker'}
+    for topic, settings in shown.items():
+        if 'tibial_insert' not in topic:
+            assert topic in pf, topic
+            continue
+        assert topic in messages, topic
+        if 'colorField' in settings:
+            assert settings['colorField'] in [f.name for f in messages[topic][-1].fields], topic
+    paths = [p['value'] for panel in panels.values() for p in panel.get('paths', [])]
+    assert paths
+    for value in paths:
+        match = re.fullmatch(r'(/[^.]+)\.status\[:\]\{name=="([^"]+)"\}\.values\[:\]\{key=="([^"]+)"\}\.value', value)
+        assert match, value
+        topic, name, key = match.groups()
+        if 'tibial_insert' not in topic:
+            assert topic in pf, topic
+            continue
+        status = next(s for s in messages[topic][-1].status if s.name == name)
+        float(next(kv.value for kv in status.values if kv.key == key))
+    assert set(panels) <= set(json.dumps(layout["layout"]).split(chr(34)))  # every panel is placed
