@@ -174,7 +174,7 @@ def main() -> None:
             long_wall, _ = timed([str(KNEE_SIM), 'run', str(BAG), *COMMON, '--steps', str(2 * STEPS),
                                   '--rate', str(args.rate), '--out', f'{tmp}/long{k}'])
             run_command = [str(KNEE_SIM), 'run', str(BAG), *COMMON, *steps, '--rate', str(args.rate)]
-            quiet_wall, quiet = timed_live([*run_command, '--out', f'{tmp}/quiet{k}'], watch=False)
+            quiet_wall, quiet, _ = timed_live([*run_command, '--out', f'{tmp}/quiet{k}'], watch=False)
             watched_wall, watched, got = timed_live([*run_command, '--out', f'{tmp}/watched{k}'], watch=True)
             quiet_lives.append(quiet_wall)
             watched_lives.append(watched_wall)

@@ -255,3 +255,17 @@ def test_the_shipped_layout_names_topics_fields_and_summary_keys_the_run_publish
         status = next(s for s in messages[topic][-1].status if s.name == name)
         float(next(kv.value for kv in status.values if kv.key == key))
     assert set(panels) <= set(json.dumps(layout["layout"]).split(chr(34)))  # every panel is placed
+
+
+def test_a_bad_or_busy_address_is_refused_with_a_message_naming_it():
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(_domain()))
+    bad = subprocess.run([str(KNEE_SIM), 'run', '--live', 'localhost:port', '--out', '/nonexistent/never'],
+                         capture_output=True, text=True, timeout=120, env=env)
+    assert bad.returncode == 2 and "--live 'localhost:port'" in bad.stderr, bad.stderr[-2000:]
+    with socket.socket() as held:
+        held.bind(('127.0.0.1', 0))
+        held.listen()
+        port = held.getsockname()[1]
+        busy = subprocess.run([str(KNEE_SIM), 'live', f'127.0.0.1:{port}'], capture_output=True, text=True,
+                              timeout=120, env=env)
+    assert busy.returncode == 2 and f'cannot serve on 127.0.0.1:{port}' in busy.stderr, busy.stderr[-2000:]
