@@ -14,7 +14,8 @@ LAYERS = {
     # opensim (.osim/.mot kinematics) sits on geometry and under bagio, whose importers read OpenSim motions
     'knee_wear_core': [['errors'], ['geometry'], ['opensim'], ['bagio', 'contact'], ['wear'], ['joint'],
                        ['experiments'], ['run']],
-    'knee_sim_ros': [['allocator'], ['parameters'], ['messages'], ['nodes'], ['commands'], ['cli']],
+    # live (the Foxglove server and bridge) serves what the nodes publish; the bridge is a node of its own
+    'knee_sim_ros': [['allocator'], ['parameters'], ['messages'], ['nodes'], ['live'], ['commands'], ['cli']],
 }
 
 

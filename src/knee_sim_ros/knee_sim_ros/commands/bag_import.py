@@ -8,7 +8,6 @@
 Units and columns not given are read from the CSV header (`tx [mm]`, `flexion [deg]`); metadata
 given as --meta KEY=VALUE (VALUE parsed as JSON where it is JSON: numbers, lists).
 """
-import argparse
 import json
 from pathlib import Path
 
