@@ -41,7 +41,10 @@ class ContactNode(Node):
     def __init__(self, pool=None, **kwargs):
         """pool: in-process use, a ContactPool of contact_workers workers the caller owns."""
         super().__init__('contact_node', **kwargs)
-        self.config = declare_pipeline(self)
+        self.config = declare_pipeline(self, own=[
+            ('first_cycle', 0, 'cycles before this one are framed and not solved (a resumed run: the wear '
+             'state holds their steps)', 0, 100000)])
+        self.first_cycle = self.get_parameter('first_cycle').value
         self._own_pool = pool is None
         # contact in worker processes, not under our GIL; they start up while this joint is built
         self._pool = pipeline.contact_pool(self.config) if pool is None else pool
@@ -148,7 +151,7 @@ class ContactNode(Node):
             self.get_logger().error(f'stream sample at {t_ns} ns refused: {error}')
             return
         for cycle in cycles:
-            if cycle.index < self.config.step_count:
+            if self.first_cycle <= cycle.index < self.config.step_count:
                 self.idle.clear()
                 self.cycles_framed += 1
                 self._cycles.put(cycle)

@@ -20,3 +20,17 @@ def declare(node, name: str, default, description: str, low=None, high=None, rea
 
 def value(node, name: str):
     return node.get_parameter(name).value
+
+
+def refuse_undeclared(node) -> None:
+    """Refuse an override (-p NAME:=VALUE, a params file, parameter_overrides) of a name this node
+    never declared: rclpy keeps such overrides and says nothing, so a misspelt name would run the
+    default. Call it once every parameter is declared. A name another node of the graph declares
+    passes: a parameter file's /** section, shared by the graph's nodes, carries those."""
+    from knee_wear_core.errors import refuse_unknown
+
+    from .node_parameters import NODES
+    graph = {name for names in NODES.values() for name in names}
+    overrides = [name for name in node._parameter_overrides
+                 if not name.startswith('qos_overrides.') and name not in graph]
+    refuse_unknown(overrides, node._parameters, node.get_name())

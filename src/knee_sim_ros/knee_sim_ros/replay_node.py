@@ -23,7 +23,7 @@ from std_srvs.srv import Trigger
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.errors import InputError
 
-from .params import declare, value
+from .params import declare, refuse_undeclared, value
 from .playback import PlaybackClock, check_rate, parse_remaps
 from .qos import adapted_qos, load_overrides
 from .ros_types import message_class
@@ -43,6 +43,7 @@ class ReplayNode(Node):
         super().__init__('replay_node', **kwargs)
         try:
             self._declare()
+            refuse_undeclared(self)
             self.bag = bag if bag is not None else open_bag(_required(value(self, 'bag'), 'bag'))
         except InputError:
             self.destroy_node()  # refused: nothing left behind in the context

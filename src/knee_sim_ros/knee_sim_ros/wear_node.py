@@ -29,7 +29,7 @@ from .contact_node import OUTPUT_QOS
 from .conversions import checked_fields
 from .fast_cdr import RawCloud, cloud_cdr
 from .experiment import ExperimentListener
-from .params import declare, value
+from .params import value
 from .pipeline_params import declare_pipeline, surface_topic
 from .worn_geometry import worn_geometry_cdr, worn_geometry_cdr_of
 
@@ -53,9 +53,9 @@ class WearNode(Node):
         without one, the node's own geometry thread builds it."""
         super().__init__('wear_node', **kwargs)
         self._pool = pool
-        self.config = declare_pipeline(self)
-        declare(self, 'state_dir', '', 'directory for the saved state (empty: do not save)', read_only=True)
-        declare(self, 'resume', True, 'resume from state_dir/wear_state.npz if it exists', read_only=True)
+        self.config = declare_pipeline(self, own=[
+            ('state_dir', '', 'directory for the saved state (empty: do not save)'),
+            ('resume', True, 'resume from state_dir/wear_state.npz if it exists')])
         self.joint = pipeline.build_joint(self.config)
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
         self.state = pipeline.initial_state(self.joint)

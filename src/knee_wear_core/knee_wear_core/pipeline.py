@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from .cycle import Cycle
-from .errors import InputError, require
+from .errors import InputError, refuse_unknown, require
 from .framing import AnalysisCycle, CycleFramer
 from .joint import Joint, SurfaceFrames
 from .kinematics import sliding_velocity
@@ -79,8 +79,7 @@ class PipelineConfig:
     @classmethod
     def from_mapping(cls, values: dict) -> 'PipelineConfig':
         known = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(values) - set(known))
-        require(not unknown, f'unknown parameters {unknown}; known: {sorted(known)}')
+        refuse_unknown(values, known, 'pipeline')
         typed = {}
         for name, value in values.items():
             kind = type(known[name].default)

@@ -6,7 +6,7 @@ from knee_wear_core import pipeline
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.errors import InputError
 
-from .. import params_file
+from .. import node_parameters, params_file
 from ..defaults import DEFAULT_BAG, shipped
 
 CONFIG_BY_GEOMETRY = {'dm': 'dm_tkr.yaml', 'patellofemoral': 'patellofemoral.yaml'}
@@ -28,17 +28,41 @@ class Job:
 
 
 def prepare(args) -> Job:
+    """The job of these arguments; a misspelt parameter or an output folder that cannot be
+    written is refused here, before any work."""
+    out = writable_folder(args.out)
+    overrides = _overrides(args)
+    node_parameters.check_set([item.partition('=')[0] for item in args.set])
     bag = open_bag(args.bag or shipped('bags', DEFAULT_BAG))
-    data = params_file.load(args.params or shipped('config', _default_config(bag)))
+    path = args.params or shipped('config', _default_config(bag))
+    data = params_file.load(path)
+    node_parameters.check_file(data, path)
     values = params_file.for_node(data, 'contact_node')
-    values.update(_overrides(args))
+    values.update(overrides)
     if not args.params:
         values['pose_source'] = _pose_source(bag, values)
     known = {f.name for f in fields(pipeline.PipelineConfig)}
     config = pipeline.PipelineConfig.from_mapping({k: v for k, v in values.items() if k in known})
-    nodes = {name: {**params_file.for_node(data, name), **{k: getattr(config, k) for k in known}}
+    nodes = {name: node_parameters.own(name, {**params_file.for_node(data, name),
+                                              **{k: getattr(config, k) for k in known}})
              for name in ('replay_node', 'contact_node', 'wear_node')}
-    return Job(bag, config, nodes, Path(args.out))
+    return Job(bag, config, nodes, out)
+
+
+def writable_folder(folder) -> Path:
+    """The output folder, made if need be, once a file could be written in it; else the reason
+    in one line (InputError), before any work starts."""
+    import os
+    import tempfile
+    path = Path(folder)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        descriptor, probe = tempfile.mkstemp(dir=path, prefix='.knee-sim-probe-')
+        os.close(descriptor)
+        os.unlink(probe)
+    except OSError as error:
+        raise InputError(f'--out {folder}: cannot write there ({error.strerror or error})') from None
+    return path
 
 
 def _default_config(bag) -> str:
