@@ -126,21 +126,62 @@ def test_a_worker_s_error_is_raised_by_finish_and_the_pool_serves_on():
     assert not leftover_files()
 
 
-def test_a_worker_killed_mid_cycle_is_named_and_close_does_not_wait_for_it():
-    import time
+def small_cycle():
     config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 8})
-    joint = pipeline.build_joint(config)
-    cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+    return pipeline.build_joint(config), first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
+
+
+def test_a_worker_killed_mid_cycle_is_replaced_and_its_segments_solved_again_bit_for_bit():
+    joint, cycle = small_cycle()
+    here = pipeline.contact_cycle(joint.copy(), cycle)
     pool = ContactPool(2, joint.recipe)
+    try:
+        for _ in range(2):  # the second cycle: the replacement serves like the others
+            finish = pipeline.start_contact_cycle(joint, cycle, pool)
+            pool._processes[1].kill()
+            there = finish()
+            for name in here:
+                assert np.array_equal(here[name].frames.pressure_mpa, there[name].frames.pressure_mpa)
+                assert [r.summary.total_force_n for r in here[name].results] == \
+                    [r.summary.total_force_n for r in there[name].results]
+    finally:
+        pool.close()
+    assert not any(p.is_alive() for p in pool._processes)
+    assert not leftover_files()
+
+
+def test_a_worker_whose_replacements_die_too_stops_the_cycle_by_name(monkeypatch):
+    import time
+    joint, cycle = small_cycle()
+    pool = ContactPool(1, joint.recipe)  # (with two, the live one solves what the dead one left)
     finish = pool.submit_cycle(joint, cycle)
-    pool._processes[1].kill()
-    with pytest.raises(RuntimeError, match='contact worker 1 ended unexpectedly'):
+    started = ContactPool._start_worker
+
+    def doomed(self, index, context):
+        started(self, index, context)
+        self._processes[index].kill()
+    monkeypatch.setattr(ContactPool, '_start_worker', doomed)
+    pool._processes[0].kill()
+    with pytest.raises(parallel.WorkerLost, match=r'contact workers \[0\] ended unexpectedly, and so did their'):
         finish()
     start = time.monotonic()
     pool.close()
     assert time.monotonic() - start < 10
     assert not any(p.is_alive() for p in pool._processes)
     assert not leftover_files()
+
+
+def test_a_worker_dead_between_cycles_is_replaced_before_the_next():
+    joint, cycle = small_cycle()
+    here = pipeline.contact_cycle(joint.copy(), cycle)
+    pool = ContactPool(1, joint.recipe)
+    try:
+        pool._processes[0].kill()
+        pool._processes[0].join()
+        there = pipeline.contact_cycle(joint, cycle, pool)
+    finally:
+        pool.close()
+    assert all(np.array_equal(here[n].frames.pressure_mpa, there[n].frames.pressure_mpa) for n in here)
 
 
 def test_more_workers_than_segments_solve_each_segment_once():

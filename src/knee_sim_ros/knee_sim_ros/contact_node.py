@@ -65,6 +65,7 @@ class ContactNode(Node):
         self._deferred = None              # (analysis, contact) whose resultants are not out yet
         self._between_cycles = False       # a cycle is solved and the next not yet begun (between_cycles)
         self._stop = False
+        self.failure = None                # why the contact thread stopped (knee-sim run stops on it)
         self._make_publishers()
         self.experiment = ExperimentListener(self, self._start_framing)
         if self.config.pose_source == 'fluoroscopy':
@@ -188,10 +189,12 @@ class ContactNode(Node):
                 self._analyse(analysis)
             except InputError as error:
                 self.get_logger().error(f'cycle {analysis.index}: {error}')
-            except Exception:  # SIGINT shuts the context down before stop() can end this thread
+            except Exception as error:  # SIGINT shuts the context down before stop() can end this thread
                 if self._stop or not self.context.ok():
                     return
-                raise
+                self.failure = f'cycle {analysis.index} not solved: {error}'  # the cycles after it wait on it
+                self.get_logger().error(self.failure)
+                return
 
     def _wait_for_damage(self, step: int) -> bool:
         """Progressive: cycle c runs on the geometry worn by c steps (none for c = 0)."""

@@ -8,7 +8,6 @@ late subscriber gets the latest: the worn surface as shape_msgs/Mesh, a visualiz
 TRIANGLE_LIST coloured by damage depth, and the per-element damage as PointCloud2 (x, y, z,
 wear_depth, creep, damage in m, and the step). On start it resumes from a saved state.
 """
-import os
 import queue
 import threading
 import time
@@ -21,7 +20,7 @@ from sensor_msgs.msg import PointCloud2
 from shape_msgs.msg import Mesh
 from visualization_msgs.msg import Marker
 
-from knee_wear_core import pipeline
+from knee_wear_core import checkpoint, pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.simulation import WearState
 
@@ -36,7 +35,7 @@ from .worn_geometry import worn_geometry_cdr, worn_geometry_cdr_of
 MM = 1e-3
 LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=ReliabilityPolicy.RELIABLE)
-STATE_FILE = 'wear_state.npz'
+STATE_FILE = checkpoint.STATE_FILE
 ELEMENT_FIELDS = ('pressure', 'sliding_velocity_x', 'sliding_velocity_y', 'sliding_velocity_z', 'cycle')
 WARM_UP = 'warm up'
 """The geometry thread's first job: the worn geometry of the start state, built and not published.
@@ -60,6 +59,7 @@ class WearNode(Node):
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
         self.state = pipeline.initial_state(self.joint)
         self.finished = threading.Event()
+        self.failure = None                # why a step could not be taken (knee-sim run stops on it)
         self._frames = {s.name: [] for s in self.joint.surfaces}
         self.last_published = {}           # topic -> bytes of its latest (latched) message
         self._make_publishers()
@@ -159,7 +159,8 @@ class WearNode(Node):
         try:
             self._step()
         except InputError as error:
-            self.get_logger().error(f'step {self.state.step + 1} not taken: {error}')
+            self.failure = f'step {self.state.step + 1} not taken: {error}'
+            self.get_logger().error(self.failure)
 
     def _step(self) -> None:
         metadata = self.experiment.metadata or {}
@@ -185,13 +186,8 @@ class WearNode(Node):
             self.finished.set()
 
     def _save(self) -> None:
-        path = self.state_path
-        if path is None:
-            return
-        path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(path.stem + '.partial.npz')
-        self.state.save(partial)
-        os.replace(partial, path)
+        if self.state_path is not None:
+            checkpoint.save(self.state, self.state_path)
 
     # ------------------------------------------------------------ geometry out
 

@@ -21,7 +21,7 @@ no thread and perhaps a held lock; spawned workers import the engines as soon as
 import multiprocessing
 import os
 import signal
-from concurrent.futures import ProcessPoolExecutor
+import sys
 
 from .errors import require  # nothing heavy: a spawned worker imports this module first
 
@@ -41,7 +41,15 @@ lock from the solve: the first step of knee-sim run came 0.62 s after the replay
 0.53 s with painters)."""
 PAINTER_NICENESS = 19
 
+REPLACEMENTS = 2
+"""Rounds of a cycle whose lost segments are solved again on replacement workers; a cycle whose
+segments are still missing after them is refused (WorkerLost), and the run stops."""
+
 _joints = {}   # in a worker: recipe -> the joint it builds
+
+
+class WorkerLost(RuntimeError):
+    """A contact worker ended, and so did the replacements started for it."""
 
 
 class ContactPool:
@@ -65,28 +73,47 @@ class ContactPool:
         self._spare = None       # (layout key, slab.create's result) made ahead for the next cycle
         self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
         self._claims = context.Value('i', 0)   # the segments of the cycle in flight claimed so far
-        self._connections, self._processes = [], []
+        self._connections, self._processes = [None] * workers, [None] * workers
+        self._recipe, self._cycle = recipe, None   # what a replacement worker is given
         for index in range(workers):
-            mine, theirs = context.Pipe()
-            process = context.Process(target=_serve, args=(theirs, index, self._claims), name=f'contact worker {index}',
-                                      daemon=True)
-            process.start()
-            theirs.close()
-            self._connections.append(mine)
-            self._processes.append(process)
-        painters = min(workers, PAINTERS)
-        self._painters = ProcessPoolExecutor(painters, mp_context=context, initializer=_start_painter)
-        for _ in range(painters):
-            self._painters.submit(int)  # start them now, to import while the run goes on
+            self._start_worker(index, context)
+        from .painters import Painters
+        self._painters = Painters(min(workers, PAINTERS), context, _start_painter)
         if recipe is not None:
             self.warm(recipe)
+
+    def _start_worker(self, index: int, context) -> None:
+        from .lifeline import started_here
+        mine, theirs = context.Pipe()
+        process = context.Process(target=_serve, args=(theirs, index, self._claims, started_here()),
+                                  name=f'contact worker {index}', daemon=True)
+        process.start()
+        theirs.close()
+        self._connections[index], self._processes[index] = mine, process
+
+    def _replace(self, index: int) -> None:
+        """A new worker in place of a dead one, told the recipe: spawned when this process has
+        threads (start_method), so it takes some seconds to import and build its joint."""
+        old = self._processes[index]
+        old.join(timeout=1)
+        print(f'contact worker {index} ended unexpectedly (exit code {old.exitcode}): replaced', file=sys.stderr)
+        self._pending.pop(self._connections[index], None)
+        self._connections[index].close()
+        self._start_worker(index, multiprocessing.get_context(start_method()))
+        if self._recipe is not None:
+            self._connections[index].send(('warm', self._recipe))
+
+    def _replace_dead(self) -> None:
+        for index, process in enumerate(self._processes):
+            if not process.is_alive():
+                self._replace(index)
 
     def warm(self, recipe) -> None:
         """Each worker builds the joint of this recipe as soon as it has started up (a pool made
         without a recipe builds none before this: submit_cycle calls it if need be)."""
-        self._warmed = True
+        self._warmed, self._recipe = True, recipe
         for connection in self._connections:
-            connection.send(('warm', recipe))
+            _send(connection, ('warm', recipe))
 
     def run_cycle(self, joint, cycle):
         """joint.run_cycle_with_results(cycle), at the damage joint holds now, on the workers."""
@@ -98,6 +125,7 @@ class ContactPool:
         from .joint import segments
         require(joint.recipe is not None, 'a contact pool solves only joints made by pipeline.build_joint')
         require(not any(self._pending.values()), 'a contact pool solves one cycle at a time: finish the last first')
+        self._replace_dead()
         if not self._warmed:
             self.warm(joint.recipe)
         damage = {s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in joint.surfaces}
@@ -110,11 +138,8 @@ class ContactPool:
             slab.write_damage(spec, shared[1], damage)
             damage = None  # the workers read it from the file
         starts = joint.segment_starts(cycle)
-        with self._claims.get_lock():   # no worker is claiming: every one reported the last cycle done
-            self._claims.value = 0
-        for connection in self._connections:
-            self._pending[connection] = True
-            connection.send(('cycle', joint.recipe, cycle, parts, starts, damage, spec))
+        self._cycle = (joint.recipe, cycle, starts, damage, spec)
+        self._hand_out(parts)
         self._make_spare(key)  # while the workers solve: reserving the file zeroes 25 MB
 
         def finish():
@@ -142,35 +167,62 @@ class ContactPool:
         from . import slab
         self._spare = (key, slab.create(key[0], dict(key[1])))
 
+    def _hand_out(self, parts: list) -> None:
+        """The cycle's segments `parts` to every worker, which claim them one by one."""
+        recipe, cycle, starts, damage, spec = self._cycle
+        with self._claims.get_lock():   # no worker is claiming: every one reported the last cycle done
+            self._claims.value = 0
+        for connection in self._connections:
+            self._pending[connection] = True
+            _send(connection, ('cycle', recipe, cycle, parts, starts, damage, spec))
+
     def _collect(self, parts: list) -> list:
         """Every segment's results, in segment order; a worker's error is raised here.
 
-        Waits until every worker has claimed past the last segment, so none is still claiming
-        when the next cycle resets the counter."""
+        A worker that dies (its pipe ends at once, whatever killed it) is replaced, and the
+        segments it had claimed and not finished are solved again, on every worker: segments do
+        not depend on who solves them, so the results are the same bit for bit. Waits until
+        every worker has claimed past the last segment, so none is still claiming when the next
+        cycle resets the counter."""
+        found, failure, lost = {}, None, []
+        for _ in range(REPLACEMENTS + 1):
+            failure, lost = self._gather(found, failure)
+            missing = [part for part in parts if part not in found]
+            if failure is not None or not lost:
+                break
+            for index in lost:
+                self._replace(index)
+            if missing:
+                self._hand_out(missing)
+        else:
+            failure = WorkerLost(f'contact workers {sorted(set(lost))} ended unexpectedly, and so did their '
+                                 f'replacements ({len(missing)} segments of the cycle unsolved)')
+        if failure is not None:
+            raise failure
+        return [found[part] for part in parts]
+
+    def _gather(self, found: dict, failure) -> tuple:
+        """Replies until no worker is left claiming: (the first error, the indices of workers that died)."""
         from multiprocessing.connection import wait
-        found, failure = {}, None
+        lost = []
         while any(self._pending.values()):
             for connection in wait([c for c, left in self._pending.items() if left]):
                 try:
                     kind, part, payload, last = connection.recv()
                 except (EOFError, OSError):  # the worker is gone
-                    index = self._connections.index(connection)
                     self._pending[connection] = False
-                    failure = failure or RuntimeError(
-                        f'contact worker {index} ended unexpectedly (exit code {self._processes[index].exitcode})')
+                    lost.append(self._connections.index(connection))
                     continue
                 self._pending[connection] = not last
                 if kind == 'error':
                     failure = failure or payload
                 elif kind == 'done':
                     found[part] = payload
-        if failure is not None:
-            raise failure
-        return [found[part] for part in parts]
+        return failure, lost
 
     def submit_call(self, function, *args):
         """A picture to draw (a module-level function and picklable arguments) on the painter
-        processes, whose plotting stack is imported (PAINTERS); returns its Future."""
+        processes, whose plotting stack is imported (PAINTERS); returns its painters.Drawing."""
         return self._painters.submit(function, *args)
 
     def close(self) -> None:
@@ -182,20 +234,17 @@ class ContactPool:
         self._spare = None
         for connection, process in zip(self._connections, self._processes):
             if self._pending.get(connection):
-                process.terminate()
+                process.kill()   # it ignores SIGTERM (_ignore_stop_signals)
                 continue
-            try:
-                connection.send(('stop', None))
-            except OSError:
-                pass
+            _send(connection, ('stop', None))
         for connection, process in zip(self._connections, self._processes):
             process.join(timeout=5)
             if process.is_alive():
-                process.terminate()
+                process.kill()
                 process.join()
             connection.close()
         self._pending.clear()
-        self._painters.shutdown(wait=True, cancel_futures=True)
+        self._painters.shutdown()
 
 
 def start_method() -> str:
@@ -207,11 +256,21 @@ def start_method() -> str:
     return 'fork' if alone and 'fork' in multiprocessing.get_all_start_methods() else 'spawn'
 
 
-def _serve(connection, index: int, claims) -> None:
+def _send(connection, message) -> None:
+    """To a worker; one that has died is found out by its pipe's end (_gather, _replace_dead)."""
+    try:
+        connection.send(message)
+    except OSError:
+        pass
+
+
+def _serve(connection, index: int, claims, parent: dict) -> None:
     """A worker: build joints on ('warm', recipe); on ('cycle', ...) claim and solve segments
     one at a time, sending each one's results back as it is done (with whether it was this
-    worker's last), until ('stop', None) or the pipe closes."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    worker's last), until ('stop', None) or the pipe closes, or the parent ends (lifeline)."""
+    from .lifeline import bind_to_parent
+    bind_to_parent(**parent)
+    _ignore_stop_signals(signal.SIGTERM)
     os.nice(NICENESS)
     from . import pipeline, slab, studies  # noqa: F401  (the engines' imports are most of a cold start)
     while True:
@@ -268,8 +327,18 @@ def _picklable(error: Exception) -> Exception:
         return RuntimeError(f'{type(error).__name__}: {error}')
 
 
-def _start_painter() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def _ignore_stop_signals(*numbers) -> None:
+    """Ctrl-C (the terminal sends it to the whole group), SIGHUP and (workers) SIGTERM are the
+    parent's to handle: it stops its children itself, once the outputs are safe. (Painters keep
+    SIGTERM: their executor ends its processes by it.)"""
+    for number in (signal.SIGINT, signal.SIGHUP, *numbers):
+        signal.signal(number, signal.SIG_IGN)
+
+
+def _start_painter(parent: dict) -> None:
+    from .lifeline import bind_to_parent
+    bind_to_parent(**parent)
+    _ignore_stop_signals()
     os.nice(PAINTER_NICENESS)
     from .report import import_plotting
     import_plotting()
