@@ -236,7 +236,8 @@ def set_state(joint: Joint, state: WearState) -> None:
 
 
 def summary(config: PipelineConfig, joint: Joint, state: WearState, frames: int) -> dict:
-    """summary.json: mode, steps, cycles, frames, and per surface and compartment the damage."""
+    """summary.json: mode, steps (planned), steps_done, complete (every step done), cycles (so
+    far), frames, and per surface and compartment the damage."""
     surfaces = {}
     for surface in joint.surfaces:
         s = state.surfaces[surface.name]
@@ -244,7 +245,8 @@ def summary(config: PipelineConfig, joint: Joint, state: WearState, frames: int)
         entry = _summary_keys(report['total'])
         entry['compartments'] = {name: _summary_keys(r) for name, r in report.items() if name != 'total'}
         surfaces[surface.name] = entry
-    return {'mode': config.mode, 'steps': state.step, 'cycles': state.cycles, 'frames': frames,
+    return {'mode': config.mode, 'steps': config.step_count, 'steps_done': state.step,
+            'complete': state.step >= config.step_count, 'cycles': state.cycles, 'frames': frames,
             'surfaces': surfaces}
 
 
@@ -297,34 +299,49 @@ class Outcome:
     frames: int
     cycle_summaries: list = field(default_factory=list)   # per analysed cycle: per surface, per frame dicts
 
+    def add(self, state: WearState, contact: dict, config: PipelineConfig) -> None:
+        """One more step (simulate_steps' yield)."""
+        self.state = state
+        self.frames += config.frames_per_cycle
+        self.cycle_summaries.append(cycle_summary(contact))
+
 
 def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None) -> Outcome:
     """The replay on the engines alone: the bag's cycles, looped until the steps are done."""
     joint = joint or build_joint(config)
+    outcome = Outcome(initial_state(joint), 0)
+    for state, contact in simulate_steps(bag, config, joint, pool):
+        outcome.add(state, contact, config)
+        if progress:
+            progress(state.step, config.step_count)
+    return outcome
+
+
+def simulate_steps(bag, config: PipelineConfig, joint: Joint, pool=None, state: WearState | None = None):
+    """Yields (state, contact) after each step, from state (default: unworn). A resumed state
+    of k steps skips the bag's first k cycles unsolved: step k + 1 analyses cycle k, as it did
+    in the uninterrupted run."""
     framer = make_framer(config, bag.metadata)
     period = framer.period_ns / 1e9
-    state = initial_state(joint)
+    state = state or initial_state(joint)
+    first = state.step
     per_step = cycles_per_step(config, bag.metadata)
-    outcome = Outcome(state, 0)
     messages = [(raw.channel.topic, msg) for raw, msg in bag.decoded_messages(topics(config))]  # decoded once
     while state.step < config.step_count:
         produced = 0
         for topic, msg in messages:
             if state.step >= config.step_count:
                 break
-            for analysis in feed(framer, topic, msg)[:config.step_count - state.step]:
+            for analysis in feed(framer, topic, msg):
                 produced += 1
+                if analysis.index < first or analysis.index >= config.step_count:
+                    continue
                 set_state(joint, state)
                 contact = contact_cycle(joint, analysis_to_cycle(config, analysis), pool)
                 damage = cycle_damage(joint, contact_arrays(contact), period)
                 state = apply_step(state, damage, per_step)
-                outcome.frames += config.frames_per_cycle
-                outcome.cycle_summaries.append(cycle_summary(contact))
-                if progress:
-                    progress(state.step, config.step_count)
+                yield state, contact
         require(produced > 0, f'{bag.path}: holds no complete cycle of {period} s')
-    outcome.state = state
-    return outcome
 
 
 def contact_arrays(contact: dict[str, SurfaceContact]) -> dict[str, tuple]:

@@ -15,31 +15,67 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--rate', type=float, metavar='R', default=1.0, help=argparse.SUPPRESS)
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override one pipeline parameter (repeatable), e.g. --set grid_per_compartment=30')
+    from .outcome import configure as configure_outcome
+    configure_outcome(parser)
 
 
 def run(args) -> int:
+    from .outcome import Interrupted, StopRequests, interrupted_early
+    with StopRequests() as stops:
+        try:
+            return _simulate(args, stops)
+        except Interrupted as error:
+            return interrupted_early('simulate', error)
+
+
+def _simulate(args, stops) -> int:
     import time
     start = time.perf_counter()
-    from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core import checkpoint, pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
     from knee_wear_core.report import write_outputs
 
+    from . import outcome
+    from .outcome import Interrupted
     from .workers import EarlyPool
+    args = outcome.resumed(args)
     with EarlyPool(args) as early:  # after those imports: forked, the workers share them
         from ..entry import freeze_heap
         from ..progress import Progress
         from .setup import prepare
         job = prepare(args)
+        begun = outcome.begin(job, args)
         pool = early.match(job.config)
         progress = Progress('simulate', job.config.step_count)
         freeze_heap()
+        steps = pipeline.Outcome(begun or pipeline.initial_state(job.joint), 0)
+        steps.frames = steps.state.step * job.config.frames_per_cycle
+        folder = checkpoint.state_path(job.out).parent
+        if begun is not None:   # where the cycle before began its segments
+            job.joint.last_free_dofs = checkpoint.load_free_dofs(folder, begun.step - 1)
+        why = None
         try:
-            outcome = pipeline.simulate_bag(job.bag, job.config, job.joint, progress.update, pool)
+            for state, contact in pipeline.simulate_steps(job.bag, job.config, job.joint, pool, steps.state):
+                stops.raising = False  # the step is done: it is kept whole
+                steps.add(state, contact, job.config)
+                checkpoint.save_free_dofs(folder, state.step - 1, job.joint.last_free_dofs)
+                checkpoint.save(state, checkpoint.state_path(job.out))
+                progress.update(state.step)
+                stops.raising = stops.signum is None
+                if stops.signum is not None:
+                    break
+        except Interrupted:
+            pass
+        except outcome.LOST as error:
+            why = str(error)
         finally:
+            stops.raising = False
             progress.close()
-        summary = pipeline.summary(job.config, job.joint, outcome.state, outcome.frames)
+        summary = outcome.mark(pipeline.summary(job.config, job.joint, steps.state, steps.frames), why)
         summary['wall_time_s'] = time.perf_counter() - start
-        curves = outcome.cycle_summaries[-1] if outcome.cycle_summaries else None
-        written = write_outputs(job.out, job.joint, outcome.state, summary, curves, pool)
+        if not summary['complete']:
+            return outcome.report('simulate', job.out, summary, why, stops.signum, outcome.keep(job.out, summary))
+        curves = steps.cycle_summaries[-1] if steps.cycle_summaries else None
+        written = write_outputs(job.out, job.joint, steps.state, summary, curves, pool)
     for path in written:
         print(path)
-    return 0
+    return outcome.report('simulate', job.out, summary, why, stops.signum, written)
