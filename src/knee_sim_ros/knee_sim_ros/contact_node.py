@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, PointCloud2
 
-from knee_wear_core import pipeline
+from knee_wear_core import checkpoint, pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
 
@@ -43,12 +43,17 @@ class ContactNode(Node):
         super().__init__('contact_node', **kwargs)
         self.config = declare_pipeline(self, own=[
             ('first_cycle', 0, 'cycles before this one are framed and not solved (a resumed run: the wear '
-             'state holds their steps)', 0, 100000)])
+             'state holds their steps)', 0, 100000),
+            ('state_dir', '', 'directory to keep each cycle\'s solved free DOFs in, where the next cycle '
+             'begins its segments (empty: do not keep them)')])
         self.first_cycle = self.get_parameter('first_cycle').value
+        self._state_dir = self.get_parameter('state_dir').value
         self._own_pool = pool is None
         # contact in worker processes, not under our GIL; they start up while this joint is built
         self._pool = pipeline.contact_pool(self.config) if pool is None else pool
         self.joint = pipeline.build_joint(self.config)
+        if self.first_cycle and self._state_dir:  # resumed: the cycle before began the segments
+            self.joint.last_free_dofs = checkpoint.load_free_dofs(self._state_dir, self.first_cycle - 1)
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
         self.frames_out = 0
         self.received = {}                 # topic -> stream samples received
@@ -220,6 +225,8 @@ class ContactNode(Node):
                                    f'{", ".join(s.name for s in self.joint.surfaces)}')
         self._publish_deferred()
         contact = finish()
+        if self._state_dir:
+            checkpoint.save_free_dofs(self._state_dir, analysis.index, self.joint.last_free_dofs)
         self._between_cycles = True
         self._published[analysis.index] = (analysis, contact)
         self._published.pop(analysis.index - 2, None)

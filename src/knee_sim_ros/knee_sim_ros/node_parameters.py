@@ -17,7 +17,7 @@ REPLAY = ('bag', 'rate', 'loop', 'loops', 'start_offset', 'delay', 'playback_dur
           'start_time_ns', 'publish_experiment')
 NODES = {
     'replay_node': EVERY_NODE + REPLAY,
-    'contact_node': EVERY_NODE + PIPELINE + ('first_cycle',),
+    'contact_node': EVERY_NODE + PIPELINE + ('first_cycle', 'state_dir'),
     'wear_node': EVERY_NODE + PIPELINE + ('state_dir', 'resume'),
 }
 

@@ -237,8 +237,15 @@ class WearNode(Node):
         """Block until the worn geometry of every step so far is published."""
         self._geometry.join()
 
-    def stop(self) -> None:
+    def stop(self, drop_pending: bool = False) -> None:
+        """End the geometry thread: after the steps queued, or (drop_pending) after the one it is on."""
         thread = getattr(self, '_geometry_thread', None)  # none yet if the parameters were refused
+        while drop_pending:
+            try:
+                self._geometry.get_nowait()
+                self._geometry.task_done()
+            except queue.Empty:
+                break
         if thread is not None and thread.is_alive():
             self._geometry.put(None)
             thread.join(timeout=5)

@@ -17,6 +17,8 @@ PR_SET_PDEATHSIG = 1
 def bind_to_parent(parent_pid: int, deathsig: bool = True) -> None:
     """In the child, first thing. deathsig: only when the starting thread lives as long as the
     parent (the main one): the kernel's signal follows the thread, not the process."""
+    import signal
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, (signal.SIGINT, signal.SIGTERM, signal.SIGHUP))  # as the parent left them
     if deathsig:
         _set_pdeathsig()
     if os.getppid() != parent_pid:   # the parent died before this call

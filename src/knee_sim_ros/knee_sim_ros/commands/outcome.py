@@ -32,21 +32,35 @@ class Interrupted(BaseException):
 
 
 class StopRequests:
-    """with StopRequests() as stops: ... the stop signals recorded in stops.signum. While
+    """with StopRequests(listening) as stops: ... the stop signals recorded in stops.signum. While
     stops.raising (the default) the first one also raises Interrupted; a loop that must end at a
-    step of its own (an executor's) clears raising and looks at stops.signum."""
+    step of its own (an executor's) clears raising and looks at stops.signum.
 
-    def __init__(self):
+    Not listening, the signals are blocked until listen(): the threads started meanwhile (DDS's
+    above all) inherit the block, so the kernel hands every stop signal to the main thread. One
+    that lands in a DDS thread breaks the wait it is in (EINTR), and a sample it was taking
+    waits for the writer's next heartbeat, seconds later."""
+
+    def __init__(self, listening: bool = True):
         self.signum, self.raising, self._before = None, True, {}
+        self._listening = listening
 
     def __enter__(self) -> 'StopRequests':
         for number in STOP_SIGNALS:
             self._before[number] = signal.signal(number, self._handle)
+        if not self._listening:
+            signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
         return self
+
+    def listen(self) -> None:
+        """Take the stop signals in this (the main) thread from now on (one that came meanwhile too)."""
+        self._listening = True
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
 
     def __exit__(self, *exc) -> None:
         for number, handler in self._before.items():
             signal.signal(number, handler)
+        self.listen()
 
     def _handle(self, signum, frame) -> None:
         first = self.signum is None

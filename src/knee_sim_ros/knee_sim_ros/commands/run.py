@@ -13,6 +13,7 @@ IDLE_END_S = 3.0      # after the bag ends, the graph counts as done once idle t
 BACKLOG = 500         # samples in flight between replay and contact node before the replay waits
 AHEAD_CYCLES = 2      # cycles framed but not yet analysed before the replay waits
 RECORD_WAIT_S = 2.0   # at the end, the longest wait for the last outputs to reach the recorder
+STOPPED_RECORD_WAIT_S = 0.3   # the same for a stopped run, whose cycle in flight is never finished
 STALL_S = 60.0        # no sample, frame or step for this long: something is wrong, stop
 CHECK_S = 0.02        # how often the graph's progress and end are looked at
 
@@ -25,51 +26,73 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    from .outcome import Interrupted, StopRequests, interrupted_early
+    with StopRequests(listening=False) as stops:
+        try:
+            return _run(args, stops)
+        except Interrupted as error:
+            return interrupted_early('run', error)
+
+
+def _run(args, stops) -> int:
     import time
     start = time.perf_counter()
     from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
     from knee_wear_core.errors import require
     from knee_wear_core.report import start_pictures, write_outputs
 
+    from . import outcome
     from .workers import EarlyPool
+    args = outcome.resumed(args)
     with EarlyPool(args) as early:  # after those imports, before rclpy's: forked, the workers share them
         from ..entry import freeze_heap
         from ..progress import Progress
         from .setup import prepare
         job = prepare(args)
+        begun = outcome.begin(job, args)
+        first = begun.step if begun is not None else 0
         job.bag = job.bag.held()  # read once: the cycles are counted, then the replay holds every message
         progress = Progress('run', job.config.step_count)
         pool = early.match(job.config)
-        graph = Graph(job, pool)
-        drawing = None
+        graph = Graph(job, pool, first_cycle=first)
+        drawing, why = None, None
         try:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
             require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
             graph.add_replay(args.rate, loops=-(-job.config.step_count // per_pass))
             freeze_heap()
-            graph.spin(progress)
-            # the painters draw while the graph shuts down
-            drawing = start_pictures(job.out, graph.wear.joint, graph.wear.state, graph.curves, pool)
+            stops.raising = False  # from here the graph ends at a step of its own (_Watch), recording finalised
+            stops.listen()
+            why = graph.spin(progress, stops)
+            if graph.wear.state.step >= job.config.step_count:  # the painters draw while the graph shuts down
+                drawing = start_pictures(job.out, graph.wear.joint, graph.wear.state, graph.curves, pool)
         finally:
+            stops.raising = False
             progress.close()
             graph.close()
-        summary = pipeline.summary(job.config, graph.wear.joint, graph.wear.state, graph.contact.frames_out)
+        frames = graph.contact.frames_out + first * job.config.frames_per_cycle
+        summary = outcome.mark(pipeline.summary(job.config, graph.wear.joint, graph.wear.state, frames), why)
         summary['wall_time_s'] = time.perf_counter() - start
+        recording = job.out / 'outputs.mcap'
+        if not summary['complete']:
+            return outcome.report('run', job.out, summary, why, stops.signum, outcome.keep(job.out, summary, recording))
         written = write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves, pool, drawing)
     for path in written:
         print(path)
-    print(job.out / 'outputs.mcap')
-    return 0
+    print(recording)
+    return outcome.report('run', job.out, summary, why, stops.signum, written)
 
 
 class _Watch:
     """Whether the graph is done: the wear node has its steps, or the bag is played, all of it
-    received and the graph idle for IDLE_END_S; or nothing moved for STALL_S (warned, stopped)."""
+    received and the graph idle for IDLE_END_S; or a stop signal came (stops.signum), or a node
+    failed, or nothing moved for STALL_S. self.why: what stopped it, None if it finished."""
 
-    def __init__(self, graph, progress):
+    def __init__(self, graph, progress, stops=None):
         import time
-        self.graph, self.progress = graph, progress
+        self.graph, self.progress, self.stops = graph, progress, stops
         self.idle_since, self.seen, self.changed = None, None, time.monotonic()
+        self.why = None
 
     def finished(self) -> bool:
         import time
@@ -78,46 +101,62 @@ class _Watch:
         self.progress.update(wear.state.step)
         if wear.finished.is_set():
             return True
+        if self.stops is not None and self.stops.signum is not None:
+            self.why = f'interrupted by {self.stops.name}'
+            return True
+        failure = contact.failure or wear.failure
+        if failure:
+            self.why = failure
+            return True
         now = time.monotonic()
         state = (sum(contact.received.values()), contact.frames_out, wear.state.step)
         if state != self.seen:
             self.seen, self.changed = state, now
         elif now - self.changed > STALL_S:
-            contact.get_logger().warning(f'no progress for {STALL_S:g} s (received, frames, step = {state}); stopping')
+            self.why = f'no progress for {STALL_S:g} s (received, frames, step = {state})'
+            contact.get_logger().warning(f'{self.why}; stopping')
             return True
         if not (graph.replay.finished.is_set() and contact.idle.is_set() and graph._all_received()):
             self.idle_since = None
         elif self.idle_since is None:
             self.idle_since = now
-        return self.idle_since is not None and now - self.idle_since > IDLE_END_S
+        if self.idle_since is not None and now - self.idle_since > IDLE_END_S:
+            self.why = 'the bag was played and the graph idle before the last step'
+            return True
+        return False
 
 
 class Graph:
     """The three nodes and the recorder, on one EventsExecutor in a private context."""
 
-    def __init__(self, job, pool=None):
+    def __init__(self, job, pool=None, first_cycle: int = 0):
+        """first_cycle: a resumed run's first cycle to solve (its wear state in job.out/state)."""
         import shutil
 
         import rclpy
         from rclpy.experimental import EventsExecutor
+        from rclpy.signals import SignalHandlerOptions
 
         from ..contact_node import ContactNode
         from ..recorder import OutputRecorder
         from ..wear_node import WearNode
         from ..rosgraph_params import as_parameters, output_topics
         self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        # the command's own handlers (commands.outcome) end the graph at a step; rclpy's would
+        # shut the context down under the running callbacks
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.executor = EventsExecutor(context=self.context)
         self.nodes, self.replay, self.job = [], None, job
         job.out.mkdir(parents=True, exist_ok=True)
         state_dir = job.out / 'state'
-        shutil.rmtree(state_dir, ignore_errors=True)
         bag_dir = job.out / 'outputs'
         shutil.rmtree(bag_dir, ignore_errors=True)
+        if first_cycle:
+            _keep_earlier_recording(job.out)
         params = job.node_parameters
         self.quiet = {'context': self.context, 'start_parameter_services': False}  # fewer entities to wait on
-        self.contact = self._add(ContactNode(**self.quiet, pool=pool,
-                                             parameter_overrides=as_parameters(params['contact_node'])))
+        self.contact = self._add(ContactNode(**self.quiet, pool=pool, parameter_overrides=as_parameters(
+            {**params['contact_node'], 'first_cycle': first_cycle, 'state_dir': str(state_dir)})))
         self.wear = self._add(WearNode(**self.quiet, pool=pool, parameter_overrides=as_parameters(
             {**params['wear_node'], 'state_dir': str(state_dir)})))
         sizes = {s.name: len(s.elements) for s in self.wear.joint.surfaces}
@@ -150,17 +189,18 @@ class Graph:
         self.executor.add_node(node)
         return node
 
-    def spin(self, progress) -> None:
+    def spin(self, progress, stops=None) -> str | None:
         """Until the wear node has its steps, or the bag is played, all of it received, and the graph idle.
 
-        A graph that makes no progress at all for STALL_S (no sample, frame or step) is stopped
-        with a warning rather than waited on for ever.
+        A stop signal (stops: a commands.outcome.StopRequests) or a node's failure ends it at once;
+        a graph that makes no progress at all for STALL_S (no sample, frame or step) is stopped
+        with a warning rather than waited on for ever. Returns why it stopped (None: finished).
         """
         import time
 
         from rclpy.task import Future
         self._start_playback()
-        done, watch = Future(), _Watch(self, progress)
+        done, watch = Future(), _Watch(self, progress, stops)
 
         def check():
             if not done.done() and watch.finished():
@@ -169,12 +209,16 @@ class Graph:
         while not done.done():  # the executor's own loop, no Python per event; with no timeout,
             self.executor.spin_until_future_complete(done, timeout_sec=1.0)  # it never returns (Jazzy)
         self.wear.destroy_timer(timer)
-        self.wear.flush()
-        end = time.monotonic() + RECORD_WAIT_S
+        if watch.why is None:
+            self.wear.flush()
+        else:  # stopped: no new cycle, and no worn geometry of steps the painters have not begun
+            self._halt()
+        end = time.monotonic() + (RECORD_WAIT_S if watch.why is None else STOPPED_RECORD_WAIT_S)
         while time.monotonic() < end and not self._recorded_everything():
             self.executor.spin_once(timeout_sec=0.01)
         progress.update(self.wear.state.step)
         self.curves = self.recorder.last_cycle()
+        return watch.why
 
     def _start_playback(self) -> None:
         """Play once every stream and output publisher is matched with its readers (volatile
@@ -212,12 +256,18 @@ class Graph:
         return all(self.contact.received.get(topic, 0) >= count for topic, count in self.replay.published.items()
                    if topic in self.streams)
 
+    def _halt(self) -> None:
+        """The replay, then the contact node (after the cycle in flight), then the wear node."""
+        for node in (self.replay, self.contact):
+            if node is not None:
+                node.stop()
+        self.wear.stop(drop_pending=True)
+
     def close(self) -> None:
         import os
 
         import rclpy
-        for node in reversed(self.nodes):  # the replay first
-            getattr(node, 'stop', lambda: None)()
+        self._halt()
         self.recorder.close()
         for node in self.nodes:
             self.executor.remove_node(node)
@@ -229,3 +279,15 @@ class Graph:
         if mcap.is_file():
             os.replace(mcap, self.out / 'outputs.mcap')
         shutil.rmtree(self.out / 'outputs', ignore_errors=True)
+
+
+def _keep_earlier_recording(out) -> None:
+    """A resumed run records to outputs.mcap: the run it continues keeps its recording as
+    outputs_part<n>.mcap (n = 1, 2, ... in order)."""
+    import os
+    earlier = out / 'outputs.mcap'
+    if earlier.is_file():
+        n = 1
+        while (out / f'outputs_part{n}.mcap').exists():
+            n += 1
+        os.replace(earlier, out / f'outputs_part{n}.mcap')
