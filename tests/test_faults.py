@@ -58,11 +58,13 @@ class Command:
         return code
 
     def children(self) -> list[int]:
-        """The command's child processes, oldest first (the contact workers are started first)."""
+        """The command's forked child processes, oldest first (the contact workers are started first;
+        multiprocessing's resource tracker, an exec'd process, is not one of them)."""
         pid = self.process.pid
         found = []
         for task in Path(f'/proc/{pid}/task').iterdir():
-            found += [int(p) for p in (task / 'children').read_text().split()]
+            found += [int(p) for p in (task / 'children').read_text().split()
+                      if b'knee-sim' in Path(f'/proc/{p}/cmdline').read_bytes()]
         return sorted(found, key=lambda p: int(Path(f'/proc/{p}/stat').read_text().rsplit(')', 1)[1].split()[19]))
 
     def group_is_empty(self, timeout: float = 20) -> bool:

@@ -72,7 +72,9 @@ class ContactPool:
         self._slabs = set()      # the files of cycles being solved
         self._spare = None       # (layout key, slab.create's result) made ahead for the next cycle
         self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
-        self._claims = context.Value('i', 0)   # the segments of the cycle in flight claimed so far
+        # the segments of the cycle in flight claimed so far; made spawn-ready, since a replacement
+        # worker is spawned if this process has threads by then (a fork context's lock cannot be sent)
+        self._claims = multiprocessing.get_context('spawn').Value('i', 0)
         self._connections, self._processes = [None] * workers, [None] * workers
         self._recipe, self._cycle = recipe, None   # what a replacement worker is given
         for index in range(workers):
