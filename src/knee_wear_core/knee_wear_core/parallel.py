@@ -247,6 +247,22 @@ class ContactPool:
             connection.close()
         self._pending.clear()
         self._painters.shutdown()
+        _unlink_counter(self._claims)
+
+
+def _unlink_counter(claims) -> None:
+    """The counter's named semaphore, removed now: the commands end by os._exit, which runs no
+    finalizer, and multiprocessing's resource tracker would warn of it as leaked."""
+    from multiprocessing import resource_tracker
+    name = getattr(getattr(claims.get_lock(), '_semlock', None), 'name', None)
+    if name is None:
+        return
+    try:
+        import _multiprocessing
+        _multiprocessing.sem_unlink(name)
+        resource_tracker.unregister(name, 'semaphore')
+    except OSError:
+        pass
 
 
 def start_method() -> str:
