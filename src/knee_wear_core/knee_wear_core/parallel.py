@@ -251,18 +251,14 @@ class ContactPool:
 
 
 def _unlink_counter(claims) -> None:
-    """The counter's named semaphore, removed now: the commands end by os._exit, which runs no
-    finalizer, and multiprocessing's resource tracker would warn of it as leaked."""
-    from multiprocessing import resource_tracker
+    """The counter's named semaphore, removed now by its own finalizer (which then never runs
+    again): the commands end by os._exit, which runs no finalizer, and multiprocessing's
+    resource tracker would warn of the semaphore as leaked."""
+    from multiprocessing import util
     name = getattr(getattr(claims.get_lock(), '_semlock', None), 'name', None)
-    if name is None:
-        return
-    try:
-        import _multiprocessing
-        _multiprocessing.sem_unlink(name)
-        resource_tracker.unregister(name, 'semaphore')
-    except OSError:
-        pass
+    for finalizer in list(getattr(util, '_finalizer_registry', {}).values()):
+        if name is not None and getattr(finalizer, '_args', None) == (name,):
+            finalizer()
 
 
 def start_method() -> str:
