@@ -209,9 +209,9 @@ def test_resume_refuses_settings_of_its_own_and_a_folder_with_no_run(tmp_path):
 
 def test_the_graph_s_parameter_lists_are_what_the_nodes_declare():
     import rclpy
-    from knee_sim_ros.node_parameters import NODES
-    from knee_sim_ros.replay_node import ReplayNode
-    from knee_sim_ros.rosgraph_params import as_parameters
+    from knee_sim_ros.parameters.nodes import NODES
+    from knee_sim_ros.nodes.replay_node import ReplayNode
+    from knee_sim_ros.parameters.rosgraph import as_parameters
     context = rclpy.Context()
     rclpy.init(context=context)
     try:

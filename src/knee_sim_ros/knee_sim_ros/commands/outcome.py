@@ -14,7 +14,7 @@ from pathlib import Path
 
 from knee_wear_core.errors import InputError
 
-from knee_wear_core.parallel import WorkerLost
+from knee_wear_core.run.parallel import WorkerLost
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 LOST = (WorkerLost,)   # the faults a run stops on, keeping what is done
@@ -109,8 +109,8 @@ def mark(summary: dict, why: str | None) -> dict:
 def keep(out: Path, summary: dict, recording: Path | None = None) -> list:
     """summary.json of a run that did not finish ("complete": false), beside what it keeps;
     no worn meshes or pictures: only a finished run's would look like results."""
-    from knee_wear_core import checkpoint
-    from knee_wear_core.report import write_json
+    from knee_wear_core.run import checkpoint
+    from knee_wear_core.run.report import write_json
     write_json(out / 'summary.json', summary)
     state = checkpoint.state_path(out)
     return [p for p in (recording, state) if p is not None and p.is_file()] + [out / 'summary.json']
@@ -123,7 +123,7 @@ def begin(job, args):
     summary removed, its settings saved for --resume), the saved one for a resumed run."""
     import shutil
 
-    from knee_wear_core import checkpoint
+    from knee_wear_core.run import checkpoint
     path = checkpoint.state_path(job.out)
     (job.out / 'summary.json').unlink(missing_ok=True)
     if getattr(args, 'resume', None):

@@ -20,12 +20,19 @@ CHECK_S = 0.02        # how often the graph's progress and end are looked at
 
 def configure(parser: argparse.ArgumentParser) -> None:
     simulate.configure(parser)
+    parser.add_argument('--live', nargs='?', const='127.0.0.1:8765', metavar='[HOST:]PORT',
+                        help='serve every topic live to Foxglove at ws://HOST:PORT (default 127.0.0.1:8765)')
     for action in parser._actions:
         if action.dest == 'rate':
             action.help = 'playback rate (bag seconds per wall second, default 1)'
 
 
 def run(args) -> int:
+    if args.converge:
+        import sys
+
+        from . import converge
+        return converge.run(args, sys.modules[__name__])  # each level is this command once more
     from .outcome import Interrupted, StopRequests, interrupted_early
     with StopRequests(listening=False) as stops:
         try:
@@ -37,16 +44,21 @@ def run(args) -> int:
 def _run(args, stops) -> int:
     import time
     start = time.perf_counter()
-    from knee_wear_core import pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.run import pipeline  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.experiments import studies  # noqa: F401
     from knee_wear_core.errors import require
-    from knee_wear_core.report import start_pictures, write_outputs
+    from knee_wear_core.run.report import start_pictures, write_outputs
 
     from . import outcome
+    from ..live import graph as live_graph
+    from ..live.server import parse_address
+    if args.live:
+        parse_address(args.live)  # a bad address is refused before the run begins
     from .workers import EarlyPool
     args = outcome.resumed(args)
     with EarlyPool(args) as early:  # after those imports, before rclpy's: forked, the workers share them
-        from ..entry import freeze_heap
-        from ..progress import Progress
+        from ..nodes.entry import freeze_heap
+        from .progress import Progress
         from .setup import prepare
         job = prepare(args)
         begun = outcome.begin(job, args)
@@ -55,11 +67,12 @@ def _run(args, stops) -> int:
         progress = Progress('run', job.config.step_count)
         pool = early.match(job.config)
         graph = Graph(job, pool, first_cycle=first)
-        drawing, why = None, None
+        drawing, why, live = None, None, None
         try:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
             require(per_pass > 0, f'{job.bag.path}: holds no complete cycle')
             graph.add_replay(args.rate, loops=-(-job.config.step_count // per_pass))
+            live = live_graph.start(args.live, graph)  # its threads start after the workers are forked
             freeze_heap()
             stops.raising = False  # from here the graph ends at a step of its own (_Watch), recording finalised
             stops.listen()
@@ -70,6 +83,8 @@ def _run(args, stops) -> int:
             stops.raising = False
             progress.close()
             graph.close()
+            if live is not None:
+                live.close()
         frames = graph.contact.frames_out + first * job.config.frames_per_cycle
         summary = outcome.mark(pipeline.summary(job.config, graph.wear.joint, graph.wear.state, frames), why)
         summary['wall_time_s'] = time.perf_counter() - start
@@ -137,10 +152,10 @@ class Graph:
         from rclpy.experimental import EventsExecutor
         from rclpy.signals import SignalHandlerOptions
 
-        from ..contact_node import ContactNode
-        from ..recorder import OutputRecorder
-        from ..wear_node import WearNode
-        from ..rosgraph_params import as_parameters, output_topics
+        from ..nodes.contact_node import ContactNode
+        from .recorder import OutputRecorder
+        from ..nodes.wear_node import WearNode
+        from ..parameters.rosgraph import as_parameters, output_topics
         self.context = rclpy.Context()
         # the command's own handlers (commands.outcome) end the graph at a step; rclpy's would
         # shut the context down under the running callbacks
@@ -165,13 +180,13 @@ class Graph:
                                                  sizes, **self.quiet))
         self.out = job.out
         self.curves = None
-        from knee_wear_core import pipeline
+        from knee_wear_core.run import pipeline
         self.streams = set(pipeline.topics(job.config))
 
     def add_replay(self, rate: float, loops: int) -> None:
         """The replay, paused until every publisher of the graph has its readers (spin starts it)."""
-        from ..replay_node import ReplayNode
-        from ..rosgraph_params import as_parameters
+        from ..nodes.replay_node import ReplayNode
+        from ..parameters.rosgraph import as_parameters
         job = self.job
         replay = {**job.node_parameters['replay_node'], 'bag': str(job.bag.path), 'rate': float(rate),
                   'loop': loops > 1, 'loops': int(loops), 'start_paused': True,

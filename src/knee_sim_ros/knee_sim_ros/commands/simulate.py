@@ -8,6 +8,8 @@ import argparse
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('bag', metavar='BAG', nargs='?', help='bag directory or .mcap (default: the DM fluoroscopy gait)')
     parser.add_argument('--params', metavar='FILE', help='ROS 2 parameter file (default: by the bag\'s geometry)')
+    parser.add_argument('--experiment', metavar='FILE', help='experiment file (docs/experiments.md; default: the one '
+                        'the bag\'s metadata names, else the shipped one of parameter geometry)')
     parser.add_argument('--out', metavar='DIR', default='out', help='output directory (default: out)')
     parser.add_argument('--mode', choices=('progressive', 'non-progressive'), help='simulation mode')
     parser.add_argument('--steps', type=int, metavar='S', help='progressive steps')
@@ -15,11 +17,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--rate', type=float, metavar='R', default=1.0, help=argparse.SUPPRESS)
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override one pipeline parameter (repeatable), e.g. --set grid_per_compartment=30')
+    from . import converge
+    converge.configure(parser)
     from .outcome import configure as configure_outcome
     configure_outcome(parser)
 
 
 def run(args) -> int:
+    if args.converge:
+        import sys
+
+        from . import converge
+        return converge.run(args, sys.modules[__name__])  # each level is this command once more
     from .outcome import Interrupted, StopRequests, interrupted_early
     with StopRequests() as stops:
         try:
@@ -31,16 +40,17 @@ def run(args) -> int:
 def _simulate(args, stops) -> int:
     import time
     start = time.perf_counter()
-    from knee_wear_core import checkpoint, pipeline, studies  # noqa: F401 (studies: what build_joint and the workers use)
-    from knee_wear_core.report import write_outputs
+    from knee_wear_core.run import checkpoint, pipeline  # noqa: F401 (studies: what build_joint and the workers use)
+    from knee_wear_core.experiments import studies  # noqa: F401
+    from knee_wear_core.run.report import write_outputs
 
     from . import outcome
     from .outcome import Interrupted
     from .workers import EarlyPool
     args = outcome.resumed(args)
     with EarlyPool(args) as early:  # after those imports: forked, the workers share them
-        from ..entry import freeze_heap
-        from ..progress import Progress
+        from ..nodes.entry import freeze_heap
+        from .progress import Progress
         from .setup import prepare
         job = prepare(args)
         begun = outcome.begin(job, args)
