@@ -6,6 +6,7 @@ started it ends (prctl PR_SET_PDEATHSIG), and everywhere a thread of the child l
 CHECK_S whether its parent is still the one that started it (a dead parent's children are
 re-parented).
 """
+import multiprocessing
 import os
 import threading
 import time
@@ -45,3 +46,12 @@ def _watch(parent_pid: int) -> None:
 def started_here() -> dict:
     """The arguments of bind_to_parent for a child started from the calling thread."""
     return {'parent_pid': os.getpid(), 'deathsig': threading.current_thread() is threading.main_thread()}
+
+
+def start_method() -> str:
+    """'fork' in a single-threaded process on Linux, else 'spawn' (run.parallel's docstring says why)."""
+    try:
+        alone = len(os.listdir('/proc/self/task')) == 1
+    except FileNotFoundError:   # not Linux
+        return 'spawn'
+    return 'fork' if alone and 'fork' in multiprocessing.get_all_start_methods() else 'spawn'

@@ -37,7 +37,7 @@ class Painters:
 
     def restart(self, broken: ProcessPoolExecutor) -> ProcessPoolExecutor:
         """New painters in place of the broken ones (if nobody has started them already)."""
-        from .parallel import start_method
+        from .lifeline import start_method
         with self._lock:
             if self._executor is broken:
                 print('a painter process ended unexpectedly: painters started again, their drawings asked again',

@@ -24,6 +24,7 @@ import signal
 import sys
 
 from ..errors import require  # nothing heavy: a spawned worker imports this module first
+from .lifeline import start_method  # noqa: F401  (the pool's: how its workers start)
 
 DEFAULT_WORKERS = 2
 """Worker processes by default (PipelineConfig.contact_workers): this machine class has two cores."""
@@ -259,15 +260,6 @@ def _unlink_counter(claims) -> None:
     for finalizer in list(getattr(util, '_finalizer_registry', {}).values()):
         if name is not None and getattr(finalizer, '_args', None) == (name,):
             finalizer()
-
-
-def start_method() -> str:
-    """'fork' in a single-threaded process on Linux, else 'spawn' (see the module docstring)."""
-    try:
-        alone = len(os.listdir('/proc/self/task')) == 1
-    except FileNotFoundError:   # not Linux
-        return 'spawn'
-    return 'fork' if alone and 'fork' in multiprocessing.get_all_start_methods() else 'spawn'
 
 
 def _send(connection, message) -> None:
