@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, PointCloud2
 
-from knee_wear_core.run import pipeline
+from knee_wear_core.run import checkpoint, pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.bagio.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
 
@@ -41,11 +41,19 @@ class ContactNode(Node):
     def __init__(self, pool=None, **kwargs):
         """pool: in-process use, a ContactPool of contact_workers workers the caller owns."""
         super().__init__('contact_node', **kwargs)
-        self.config = declare_pipeline(self)
+        self.config = declare_pipeline(self, own=[
+            ('first_cycle', 0, 'cycles before this one are framed and not solved (a resumed run: the wear '
+             'state holds their steps)', 0, 100000),
+            ('state_dir', '', 'directory to keep each cycle\'s solved free DOFs in, where the next cycle '
+             'begins its segments (empty: do not keep them)')])
+        self.first_cycle = self.get_parameter('first_cycle').value
+        self._state_dir = self.get_parameter('state_dir').value
         self._own_pool = pool is None
         # contact in worker processes, not under our GIL; they start up while this joint is built
         self._pool = pipeline.contact_pool(self.config) if pool is None else pool
         self.joint = pipeline.build_joint(self.config)
+        if self.first_cycle and self._state_dir:  # resumed: the cycle before began the segments
+            self.joint.last_free_dofs = checkpoint.load_free_dofs(self._state_dir, self.first_cycle - 1)
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
         self.frames_out = 0
         self.received = {}                 # topic -> stream samples received
@@ -62,6 +70,7 @@ class ContactNode(Node):
         self._deferred = None              # (analysis, contact) whose resultants are not out yet
         self._between_cycles = False       # a cycle is solved and the next not yet begun (between_cycles)
         self._stop = False
+        self.failure = None                # why the contact thread stopped (knee-sim run stops on it)
         self._make_publishers()
         self.experiment = ExperimentListener(self, self._start_framing)
         for topic, stream in pipeline.pose_streams(self.config).items():  # every pair's pose stream
@@ -151,7 +160,7 @@ class ContactNode(Node):
             self.get_logger().error(f'stream sample at {t_ns} ns refused: {error}')
             return
         for cycle in cycles:
-            if cycle.index < self.config.step_count:
+            if self.first_cycle <= cycle.index < self.config.step_count:
                 self.idle.clear()
                 self.cycles_framed += 1
                 self._cycles.put(cycle)
@@ -188,10 +197,12 @@ class ContactNode(Node):
                 self._analyse(analysis)
             except InputError as error:
                 self.get_logger().error(f'cycle {analysis.index}: {error}')
-            except Exception:  # SIGINT shuts the context down before stop() can end this thread
+            except Exception as error:  # SIGINT shuts the context down before stop() can end this thread
                 if self._stop or not self.context.ok():
                     return
-                raise
+                self.failure = f'cycle {analysis.index} not solved: {error}'  # the cycles after it wait on it
+                self.get_logger().error(self.failure)
+                return
 
     def _wait_for_damage(self, step: int) -> bool:
         """Progressive: cycle c runs on the geometry worn by c steps (none for c = 0)."""
@@ -217,6 +228,8 @@ class ContactNode(Node):
                                    f'{", ".join(s.name for s in self.joint.surfaces)}')
         self._publish_deferred()
         contact = finish()
+        if self._state_dir:
+            checkpoint.save_free_dofs(self._state_dir, analysis.index, self.joint.last_free_dofs)
         self._between_cycles = True
         self._published[analysis.index] = (analysis, contact)
         self._published.pop(analysis.index - 2, None)
