@@ -6,7 +6,9 @@ and writes:
   own body's frame (binary STL, metres, triangles in JAM's order) and JAM's per-triangle thickness
   (text, metres, one line per triangle), with the model, the motion and the licences;
 - tests/fixtures/lenhart2015/: JAM's vertices at its six frames (float32, as JAM wrote them) and triangles,
-  the STL patella and tibia (for checks independent of frame 0), one JAM .vtp file as JAM wrote it.
+  the STL patella and tibia (for checks independent of frame 0), one JAM .vtp file as JAM wrote it,
+  and JAM's per-triangle contact results at the six frames (jam_pressure.npz: each pair's pressure
+  in Pa and proximity in m on each mesh of the pair, float32 as JAM wrote them).
 The vertices of JAM's frame 0 (t = 1.10 s) are mapped back into the body frames through the
 model's joints at that frame's coordinates (knee_wear_core.opensim). Prints what it checked.
 Run: .venv/bin/python scripts/convert_lenhart2015.py SOURCE
@@ -31,6 +33,8 @@ FIXTURES = ROOT / 'tests/fixtures/lenhart2015'
 FRAMES = (0, 1, 2, 4, 5, 6)
 """The JAM frames shipped (frame K at 1.10 + 0.01 K s)."""
 BODIES = {'femur': 'femur_distal_r', 'tibia': 'tibia_proximal_r', 'patella': 'patella_r'}
+PAIRS = {'femur': ('TF', 'PF'), 'tibia': ('TF',), 'patella': ('PF',)}
+"""The contact forces of the model (TF_contact, PF_contact) whose results each mesh's files hold."""
 COPIED = ('lenhart2015.osim', 'fluoro_kinematics.mot', 'LICENSE-opensim-jam.txt', 'LICENSE-jam-resources.txt')
 
 
@@ -44,14 +48,25 @@ def write_surface(name: str, vertices: np.ndarray, triangles: np.ndarray, thickn
     (DATA / f'{name}_cartilage_thickness_m.txt').write_text(''.join(f'{v:.9g}\n' for v in thickness))
 
 
+def contact_results(frames: list) -> dict:
+    """Per mesh and pair, (6, F) float32: tri.pressure_<pair>_contact (Pa), tri.proximity_<pair>_contact (m)."""
+    out = {}
+    for name, mesh_frames in frames.items():
+        for pair in PAIRS[name]:
+            for field, unit in (('pressure', 'pa'), ('proximity', 'm')):
+                out[f'{name}_{field}_{pair}_{unit}'] = np.stack(
+                    [f.cell_data[f'tri.{field}_{pair}_contact'] for f in mesh_frames]).astype(np.float32)
+    return out
+
+
 def convert(source: Path) -> dict:
     model, motion = load_model(source / 'lenhart2015.osim'), read_motion(source / 'fluoro_kinematics.mot')
     times = [round(1.10 + 0.01 * k, 2) for k in FRAMES]
     DATA.mkdir(parents=True, exist_ok=True)
     FIXTURES.mkdir(parents=True, exist_ok=True)
-    report, fixture = {}, {'times_s': np.array(times)}
+    report, fixture, every = {}, {'times_s': np.array(times)}, {}
     for name, body in BODIES.items():
-        frames = [read_vtp(jam_file(source, name, k)) for k in FRAMES]
+        frames = every[name] = [read_vtp(jam_file(source, name, k)) for k in FRAMES]
         poses = ground_poses(model, motion, body, times)
         local = into_body(frames[0].points, poses[0])
         thickness = np.stack([f.cell_data['tri.thickness'] for f in frames])
@@ -74,6 +89,7 @@ def convert(source: Path) -> dict:
         report[name]['to_stl_surface_max_m'] = float(surface.max())
         report[name]['to_nearest_stl_vertex_max_m'] = float(cKDTree(stl.vertices).query(ours.vertices)[0].max())
     np.savez_compressed(FIXTURES / 'jam_vertices.npz', **fixture)
+    np.savez_compressed(FIXTURES / 'jam_pressure.npz', times_s=np.array(times), **contact_results(every))
     with open(jam_file(source, 'patella', 0), 'rb') as raw, gzip.GzipFile(
             FIXTURES / 'jam_patella_frame0.vtp.gz', 'wb', mtime=0) as packed:
         shutil.copyfileobj(raw, packed)

@@ -46,4 +46,5 @@ rosbag2_bagfile_information:
     "frames": "{\"/knee_sim/fluoroscopy\": \"femur (femur_distal_r) in the tibia (tibia_proximal_r)\", \"/knee_sim/fluoroscopy/patella\": \"patella (patella_r) in the femur (femur_distal_r)\"}"
     "resolution": "translations 1e-7 m, quaternion components 1e-8"
     "sources": "[\"data/lenhart2015/fluoro_kinematics.mot: measured gait kinematics of every model coordinate (clnsmith/opensim-jam a88276f, Apache-2.0)\", \"data/lenhart2015/lenhart2015.osim: knee_r and pf_r CustomJoints\", \"fluoro_kinematics.mot (sha256 8c4071e21bef04640c2d699199c5ce7ba759ae4a1d63289961bf2832ed21553c)\", \"lenhart2015.osim (sha256 5aec93fad5de757efe7264e12ff576e51bed451bcea03443fce611e7ae128595)\"]"
+    "experiment": "{\"shipped\": \"lenhart2015\", \"mesh_sha256\": {\"tibia_cartilage.stl\": \"16311e540ac646f64e9fd1ec0b8f964cd11c47a4a16c95ee9290932b861d2f68\", \"femur_cartilage.stl\": \"a3d35ac3c874514768b1a9d8271636d80d1f72a8efb6024d1ff9f0c2d07bfb6c\", \"patella_cartilage.stl\": \"f894273c548a1214cdd904881e466cc64ccf567f918979181eacd5c3a11fec89\"}}"
   ros_distro: jazzy

@@ -69,11 +69,15 @@ def _pose_source(bag, values: dict) -> str:
 
 
 def _experiment(args, bag) -> str:
-    """--experiment, else the file the bag's metadata names (relative to the bag), else '' (geometry)."""
+    """--experiment, else the file the bag's metadata names (relative to the bag, or a shipped
+    experiment by its name), else '' (geometry)."""
     if getattr(args, 'experiment', None):
         return str(Path(args.experiment).resolve())
-    named = (bag.metadata.get('experiment') or {}).get('file') if isinstance(bag.metadata.get('experiment'),
-                                                                               dict) else None
+    recorded = bag.metadata.get('experiment') if isinstance(bag.metadata.get('experiment'), dict) else {}
+    if recorded.get('shipped'):
+        from knee_wear_core.experiments.generate import shipped_experiment
+        return str(shipped_experiment(str(recorded['shipped'])))
+    named = recorded.get('file')
     if not named:
         return ''
     folder = Path(bag.path) if Path(bag.path).is_dir() else Path(bag.path).parent

@@ -14,7 +14,7 @@ from ..errors import InputError, require
 from ..geometry.surfaces import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
-from .raycast import ENGINES, Probe, make_engine, probe, recast
+from .raycast import ENGINES, PROXIMITIES, Probe, make_engine, probe, probe_nearest, recast
 from ..geometry.transforms import axis_angle_matrix, homogeneous
 
 FREE_DOFS = ('si', 'vv', 'ml')
@@ -106,7 +106,9 @@ class ContactPair:
 
     def __init__(self, casting: Surface, elements: ContactElements, target: Surface, material: Material,
                  law: str = 'linear', target_layer: TargetLayer | None = None, engine: str = 'embree',
-                 reach_mm: float | None = None):
+                 reach_mm: float | None = None, proximity: str = 'deepest', max_proximity_mm: float | None = None):
+        """proximity, max_proximity_mm: how interpenetration is found (raycast.PROXIMITIES); nearest
+        is OpenSim-JAM's, up to max_proximity_mm (default: the reach), kinematic mode only."""
         require(law in LAWS, f'pressure law must be one of {", ".join(LAWS)}, got {law!r}')
         require(len(elements) > 0, f'surface {casting.name}: no contact elements')
         self.casting, self.elements, self.target = casting, elements, target
@@ -119,6 +121,9 @@ class ContactPair:
                     f'surface {target.name}: target thickness needs one value per triangle')
             total += float(target_layer.thickness_mm.max())
         self.reach_mm = reach_mm if reach_mm is not None else 2.0 * total + 2.0
+        require(proximity in PROXIMITIES, f'proximity must be one of {", ".join(PROXIMITIES)}, got {proximity!r}')
+        self.proximity = proximity
+        self.max_proximity_mm = max_proximity_mm if max_proximity_mm is not None else self.reach_mm
         axis = elements.normals.T @ elements.areas_mm2
         self.load_axis = axis / np.linalg.norm(axis)
 
@@ -148,7 +153,11 @@ class ContactPair:
     def evaluate(self, pose: np.ndarray) -> FrameResult:
         """Kinematic mode: the whole pose is prescribed."""
         check_pose(pose)
-        found = probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
+        if self.proximity == 'nearest':
+            found = probe_nearest(self.elements.centres_mm, self.elements.normals, self.engine, pose,
+                                  self.max_proximity_mm)
+        else:
+            found = probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
         h, delta = self.layer(found.target_face)
         p, _ = pressure_mpa(self.law, self.material, found.interpenetration_mm, h, delta)
         return self._result(pose, found, p, h, delta)
@@ -177,6 +186,8 @@ class ContactPair:
         ml: medial-lateral translation with zero applied medial-lateral force.
         """
         check_pose(pose)
+        require(self.proximity == 'deepest', f'surface {self.casting.name}: load mode needs proximity deepest '
+                f'(its Newton steps predict the deepest crossing), got {self.proximity}')
         require(np.isfinite(axial_force_n) and axial_force_n >= 0,
                 f'axial force must be finite and >= 0 N, got {axial_force_n}')
         free = tuple(free)

@@ -33,9 +33,17 @@ class RayEngine:
     def first_face(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def first_face_columns(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
-        """first_face of rays given as columns, (3, k) each."""
-        return self.first_face(np.ascontiguousarray(origins.T), np.ascontiguousarray(directions.T))
+    def first_face_columns(self, origins: np.ndarray, directions: np.ndarray, far=None) -> np.ndarray:
+        """first_face of rays given as columns, (3, k) each; far: hits beyond it along the ray are
+        misses (directions of unit length)."""
+        origins, directions = np.ascontiguousarray(origins.T), np.ascontiguousarray(directions.T)
+        face = self.first_face(origins, directions)
+        if far is not None:
+            hit = face >= 0
+            cos = dot_rows(directions[hit], self._normals[face[hit]])
+            t = self.hit_distance(face[hit], origins[hit], cos)
+            face[np.flatnonzero(hit)[t > far]] = -1
+        return face
 
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(face index or -1, distance along the direction) of each ray's first hit."""
@@ -79,15 +87,18 @@ class EmbreeEngine(RayEngine):
         return self._scene.run((origins - self._shift).astype(np.float32),
                                directions.astype(np.float32)).astype(np.int64)
 
-    def first_face_columns(self, origins, directions):
-        """Embree's float32 rows are written straight from the columns, one pass each."""
+    def first_face_columns(self, origins, directions, far=None):
+        """Embree's float32 rows are written straight from the columns, one pass each; far: the
+        rays' end (Embree's tfar), None for unbounded."""
         k = origins.shape[1]
         if k == 0:
             return np.zeros(0, dtype=np.int32)
         rows_origins, rows_directions = np.empty((k, 3), np.float32), np.empty((k, 3), np.float32)
         np.subtract(origins, self._shift[:, None], out=rows_origins.T, casting='unsafe')
         rows_directions.T[...] = directions
-        return self._scene.run(rows_origins, rows_directions)
+        if far is None:
+            return self._scene.run(rows_origins, rows_directions)
+        return self._scene.run(rows_origins, rows_directions, dists=np.full(k, far, np.float32))
 
 
 class TrimeshRayEngine(RayEngine):
@@ -201,3 +212,36 @@ def recast(found: Probe, rows: np.ndarray, origins: np.ndarray, directions: np.n
     found.target_face[kept] = faces
     found.target_points_mm[:, kept] = start + t * ray
     found.target_normals_local[:, kept] = m
+
+
+PROXIMITIES = ('deepest', 'nearest')
+"""How an element's interpenetration is found. deepest (probe): the deepest crossing of the target
+facing the element within reach behind its centre, met by a ray cast from there along the normal.
+nearest (probe_nearest): OpenSim-JAM's proximity (Smith et al. 2018; Smith2018ArticularContactForce),
+the first crossing met going from the centre into the element's own layer (along -normal), either
+facing, at a depth in (0, max). The two agree where the normal line crosses the target once; where
+it crosses twice (an edge of one cartilage through a ridge of the other), they differ."""
+
+
+def probe_nearest(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target_pose: np.ndarray,
+                  max_mm: float) -> Probe:
+    """OpenSim-JAM's proximity of each element (PROXIMITIES): one ray per element, cast from its
+    centre along -normal and stopped at max_mm; misses (and gaps) have no target."""
+    n = len(normals)
+    directions = -(target_pose[:3, :3].T @ normals.T)
+    origins = into_frame_matrix(target_pose).T @ homogeneous(centres_mm).T
+    found = Probe(np.full(n, -np.inf), np.full(n, -1, dtype=np.int64), np.full((3, n), np.nan),
+                  np.full((3, n), np.nan), origins, directions)
+    face = engine.first_face_columns(origins, directions, max_mm)
+    hit = np.flatnonzero(face >= 0)
+    faces = face[hit]
+    m = engine.normal_columns[:, faces]
+    ray, start = directions[:, hit], origins[:, hit]
+    t = (engine.plane_offsets[faces] - dot_columns(start, m)) / dot_columns(m, ray)
+    keep = (t > 0) & (t < max_mm)
+    hit, faces, m, ray, start, t = hit[keep], faces[keep], m[:, keep], ray[:, keep], start[:, keep], t[keep]
+    found.interpenetration_mm[hit] = t
+    found.target_face[hit] = faces
+    found.target_points_mm[:, hit] = start + t * ray
+    found.target_normals_local[:, hit] = m
+    return found

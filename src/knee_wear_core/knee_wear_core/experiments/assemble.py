@@ -16,7 +16,7 @@ from ..geometry.surfaces import MESH_UNITS_TO_MM, Surface, load_mesh
 from ..joint.model import Joint, WearSurface
 from ..joint.paired import PairedJoint, Side
 from ..wear.crossing import CrossShearWearLaw
-from .schema import Experiment, SurfaceSpec, read_experiment, sha256
+from .schema import Experiment, PairSpec, SurfaceSpec, read_experiment, sha256
 
 DEFAULT_GRID = 50
 """Grid elements per compartment where neither the file nor the caller says (the seeds' 50)."""
@@ -75,23 +75,24 @@ def build_joint(experiment: Experiment, grid: int | None = None, engine: str = '
     return _paired(experiment, pairs, surfaces, elements, engine)
 
 
-def _pair(experiment, casting: str, target: str, surfaces, elements, engine, deformable: bool) -> ContactPair:
+def _pair(experiment, casting: str, target: str, surfaces, elements, engine, deformable: bool,
+          pair: PairSpec) -> ContactPair:
     spec = experiment.surfaces[casting]
     layer = None
     if deformable:  # a placeholder; the joint's set_damage puts the target's elements' values in
         faces = len(surfaces[target].mesh.faces)
         layer = TargetLayer(np.ones(faces) * elements[target].thickness_mm.max(), np.zeros(faces))
     return ContactPair(surfaces[casting], elements[casting], surfaces[target], material_of(spec), spec.layer.law,
-                       layer, engine)
+                       layer, engine, proximity=pair.proximity, max_proximity_mm=pair.max_proximity_mm)
 
 
 def _one_pair(experiment, pair, surfaces, elements, engine) -> Joint:
     contact, specs = experiment.contact, experiment.surfaces
-    forward = _pair(experiment, pair.casting, pair.target, surfaces, elements, engine, pair.target_deformable)
+    forward = _pair(experiment, pair.casting, pair.target, surfaces, elements, engine, pair.target_deformable, pair)
     primary = wearing(specs[pair.casting], forward)
     secondary = None
     if pair.target_deformable:
-        back = _pair(experiment, pair.target, pair.casting, surfaces, elements, engine, True)
+        back = _pair(experiment, pair.target, pair.casting, surfaces, elements, engine, True, pair)
         secondary = wearing(specs[pair.target], back)
     return Joint(primary, secondary, contact.free, contact.medial_fraction)
 
@@ -100,10 +101,10 @@ def _paired(experiment, pairs, surfaces, elements, engine) -> PairedJoint:
     sides = []
     for pair in pairs:
         sides.append(Side(pair.name, _pair(experiment, pair.casting, pair.target, surfaces, elements, engine,
-                                           pair.target_deformable), False))
+                                           pair.target_deformable, pair), False))
         if pair.target_deformable:
             sides.append(Side(pair.name, _pair(experiment, pair.target, pair.casting, surfaces, elements, engine,
-                                               True), True))
+                                               True, pair), True))
     first = {}
     for side in sides:
         first.setdefault(side.pair.casting.name, side.pair)

@@ -69,10 +69,12 @@ def write_pf_experiment(out_dir, design: PatellofemoralDesign = PatellofemoralDe
 
 
 def shipped_experiment(name: str) -> Path:
-    """data/experiments/: dm_tkr.yaml, patellofemoral/patellofemoral.yaml."""
+    """data/experiments/: dm_tkr.yaml, patellofemoral/patellofemoral.yaml; the natural knee beside
+    its data: data/lenhart2015/lenhart2015_natural_knee.yaml."""
     from ..errors import require
-    files = {'dm': ('dm_tkr.yaml',), 'patellofemoral': ('patellofemoral', 'patellofemoral.yaml')}
+    files = {'dm': ('experiments', 'dm_tkr.yaml'), 'patellofemoral': ('experiments', 'patellofemoral',
+             'patellofemoral.yaml'), 'lenhart2015': ('lenhart2015', 'lenhart2015_natural_knee.yaml')}
     require(name in files, f'no shipped experiment {name!r}; choose one of {", ".join(files)}')
-    path = _data_path('experiments', *files[name])
+    path = _data_path(*files[name])
     require(path.is_file(), f'shipped experiment {path} is missing from the installation')
     return path

@@ -13,8 +13,18 @@ from .designs import data_file
 
 FEMUR, TIBIA, PATELLA_BODY = 'femur_distal_r', 'tibia_proximal_r', 'patella_r'
 PAIRS = [BodyPair(FLUOROSCOPY, TIBIA, FEMUR), BodyPair(PATELLA, FEMUR, PATELLA_BODY)]
+SHIPPED = 'lenhart2015'
+"""The natural knee's experiment (data/lenhart2015/lenhart2015_natural_knee.yaml): the bag names it."""
 CYCLES_REPRESENTED = 1_000_000
 """About a year of walking, as for the DM bags (seed 004)."""
+
+
+def named_experiment() -> dict:
+    """The bag's `experiment` metadata: the shipped experiment by name (wherever the bag is made or
+    the package installed) and the sha256 of each mesh it reads, relative to the file."""
+    from .generate import shipped_experiment
+    from .schema import read_experiment
+    return {'shipped': SHIPPED, 'mesh_sha256': read_experiment(shipped_experiment(SHIPPED)).mesh_sha256}
 
 
 def lenhart2015_natural_gait(path) -> Path:
@@ -28,5 +38,6 @@ def lenhart2015_natural_gait(path) -> Path:
                 'resolution': 'translations 1e-7 m, quaternion components 1e-8',
                 'sources': ['data/lenhart2015/fluoro_kinematics.mot: measured gait kinematics of every model '
                                'coordinate (clnsmith/opensim-jam a88276f, Apache-2.0)',
-                               'data/lenhart2015/lenhart2015.osim: knee_r and pf_r CustomJoints']}
+                               'data/lenhart2015/lenhart2015.osim: knee_r and pf_r CustomJoints'],
+                'experiment': named_experiment()}
     return import_opensim_motion(motion, path, PAIRS, model_path=model, metadata=metadata)

@@ -81,6 +81,8 @@ class PairSpec:
     target: str
     target_deformable: bool
     pose: PoseSpec
+    proximity: str = 'deepest'       # contact.raycast.PROXIMITIES
+    max_proximity_mm: float | None = None
 
 
 @dataclass(frozen=True)
@@ -326,7 +328,7 @@ def _wear(r: _Reader) -> Wear:
 
 
 def _pair(r: _Reader, name: str, surfaces: dict) -> PairSpec:
-    r.keys(('casting', 'target', 'pose'), ('target_layer',))
+    r.keys(('casting', 'target', 'pose'), ('target_layer', 'proximity'))
     ends = {}
     for key in ('casting', 'target'):
         surface = r.text(key)
@@ -348,7 +350,23 @@ def _pair(r: _Reader, name: str, surfaces: dict) -> PairSpec:
         if (a.modulus_mpa, a.poisson, a.law) != (b.modulus_mpa, b.poisson, b.law):
             r.fail('the lumped two-layer law needs one material: the two layers differ in modulus_mpa, '
                    'poisson or law', 'target_layer')
-    return PairSpec(name, ends['casting'].name, target.name, choice == 'deformable', _pose(r.child('pose')))
+    method, cutoff = _proximity(r)
+    return PairSpec(name, ends['casting'].name, target.name, choice == 'deformable', _pose(r.child('pose')),
+                    method, cutoff)
+
+
+def _proximity(r: _Reader):
+    """proximity: deepest (default) or {method: nearest, max_mm: M}: OpenSim-JAM's (contact.raycast)."""
+    from ..contact.raycast import PROXIMITIES
+    value = r.data.get('proximity', 'deepest')
+    if value in PROXIMITIES:
+        return value, None
+    if not isinstance(value, dict):
+        r.fail(f'expected one of {", ".join(PROXIMITIES)} or {{method: nearest, max_mm: M}}, got {value!r}',
+               'proximity')
+    p = r.child('proximity')
+    p.keys(('method',), ('max_mm',))
+    return p.text('method', PROXIMITIES), p.number('max_mm', low=0, open_low=True)
 
 
 def _pose(r: _Reader) -> PoseSpec:
@@ -377,5 +395,9 @@ def _contact(r: _Reader, pairs: tuple) -> ContactSpec:
     fraction = r.number('medial_fraction', low=0, high=1, open_low=True)
     if fraction is not None and 'vv' not in free:
         r.fail('needs vv among the free DOFs (the split is balanced by varus-valgus)', 'medial_fraction')
-    return ContactSpec(r.text('mode', CONTACT_MODES, default='load'), pair, tuple(free),
-                       r.text('load_channel', default='axial_force'), fraction)
+    mode = r.text('mode', CONTACT_MODES, default='load')
+    primary = next(p for p in pairs if p.name == pair)
+    if mode == 'load' and primary.proximity != 'deepest':
+        r.fail(f'load mode solves pair {pair}, whose proximity is {primary.proximity}: load mode needs deepest',
+               'mode')
+    return ContactSpec(mode, pair, tuple(free), r.text('load_channel', default='axial_force'), fraction)

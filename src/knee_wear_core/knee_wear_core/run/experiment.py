@@ -1,7 +1,7 @@
 """What the replay pipeline reads from the experiment file: which streams pose which pair, how.
 
 PipelineConfig names the file (parameter `experiment`) or a shipped one by its shorthand
-(`geometry: dm | patellofemoral`); this module turns the file's pairs into the Preset the
+(`geometry: dm | patellofemoral | lenhart2015`); this module turns the file's pairs into the Preset the
 pipeline has always used for its one pair (pose topic, whether the stream is inverted, the frame
 ids of the solved pose, cycles, actuator defaults), plus the further pairs' streams.
 """
@@ -11,7 +11,7 @@ from pathlib import Path
 from ..experiments.generate import shipped_experiment
 from ..experiments.schema import Experiment, read_experiment
 
-SHORTHANDS = ('dm', 'patellofemoral')
+SHORTHANDS = ('dm', 'patellofemoral', 'lenhart2015')
 """`geometry` values: each names a shipped experiment file (experiments.generate.shipped_experiment)."""
 
 _READ = {}   # (path, mtime_ns, size) -> Experiment: read once per process

@@ -107,7 +107,8 @@ class PipelineConfig:
 
 
 PARAMETERS = {  # name: (description, low, high) for the nodes' declared parameters
-    'geometry': ('shipped experiment: dm (DM TKR insert on femoral component) or patellofemoral', None, None),
+    'geometry': ('shipped experiment: dm (DM TKR insert on femoral component), patellofemoral or lenhart2015 '
+                 '(the natural knee)', None, None),
     'experiment': ('experiment file (YAML, docs/experiments.md); empty = the shipped one of geometry', None, None),
     'grid_per_compartment': ('N x N contact elements per compartment (seeds: 50)', 4, 400),
     'contact_mode': ('load: free DOFs balance the axial force; kinematic: the whole pose prescribed; '
