@@ -97,6 +97,7 @@ def _require_two_mesh_options(args) -> None:
 def _experiment_frame(args) -> int:
     """One frame of an experiment: per surface the two-mesh form's report."""
     import json
+    import sys
     from pathlib import Path
 
     from knee_wear_core.bagio import open_bag
@@ -116,7 +117,10 @@ def _experiment_frame(args) -> int:
     check_recorded_meshes(bag, config)
     reports, results = frame_reports(bag, config, args.time)
     if args.vtp:
-        raise InputError('--vtp: this build has no VTP writer yet')
+        from knee_wear_core.run.vtp_maps import write_frame
+        from knee_wear_core.run.pipeline import build_joint
+        for path in write_frame(args.vtp, build_joint(config), results):
+            print(path, file=sys.stderr if args.json else sys.stdout)
     if args.json:
         print(json.dumps({'time_s': args.time, 'surfaces': reports}))
     else:

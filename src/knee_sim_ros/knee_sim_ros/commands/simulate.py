@@ -17,6 +17,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--rate', type=float, metavar='R', default=1.0, help=argparse.SUPPRESS)
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override one pipeline parameter (repeatable), e.g. --set grid_per_compartment=30')
+    parser.add_argument('--vtp', metavar='DIR', help='write each wearing surface after each step as VTP '
+                        '(wear, creep, damage, thickness, the cycle\'s peak pressure; SI cell data)')
     from . import converge
     converge.configure(parser)
 
@@ -43,7 +45,11 @@ def run(args) -> int:
         progress = Progress('simulate', job.config.step_count)
         freeze_heap()
         try:
-            outcome = pipeline.simulate_bag(job.bag, job.config, job.joint, progress.update, pool)
+            on_step = None
+            if getattr(args, 'vtp', None):
+                from knee_wear_core.run.vtp_maps import write_step
+                on_step = lambda state, curves: write_step(args.vtp, job.joint, state, curves)  # noqa: E731
+            outcome = pipeline.simulate_bag(job.bag, job.config, job.joint, progress.update, pool, on_step)
         finally:
             progress.close()
         summary = pipeline.summary(job.config, job.joint, outcome.state, outcome.frames)

@@ -14,6 +14,7 @@ from ..errors import InputError, require
 from ..geometry.surfaces import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
+from .nearby import Nearby
 from .raycast import ENGINES, PROXIMITIES, Probe, make_engine, probe, probe_nearest, recast
 from ..geometry.transforms import axis_angle_matrix, homogeneous
 
@@ -135,6 +136,14 @@ class ContactPair:
             self._engine = make_engine(self.target.mesh, self.engine_name)
         return self._engine
 
+    @property
+    def nearby(self) -> Nearby:
+        """The cull of elements that cannot reach the target (bounded rays only), built on first use."""
+        if getattr(self, '_nearby', None) is None:
+            self._nearby = Nearby(self.elements.centres_mm, np.asarray(self.target.mesh.triangles, float),
+                                  self.max_proximity_mm)
+        return self._nearby
+
     # ------------------------------------------------------------ kinematic mode
 
     def layer(self, target_face: np.ndarray, rows=None) -> tuple[np.ndarray, np.ndarray]:
@@ -155,7 +164,7 @@ class ContactPair:
         check_pose(pose)
         if self.proximity == 'nearest':
             found = probe_nearest(self.elements.centres_mm, self.elements.normals, self.engine, pose,
-                                  self.max_proximity_mm)
+                                  self.max_proximity_mm, self.nearby.rows(pose))
         else:
             found = probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
         h, delta = self.layer(found.target_face)

@@ -224,12 +224,16 @@ it crosses twice (an edge of one cartilage through a ridge of the other), they d
 
 
 def probe_nearest(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target_pose: np.ndarray,
-                  max_mm: float) -> Probe:
+                  max_mm: float, rows: np.ndarray | None = None) -> Probe:
     """OpenSim-JAM's proximity of each element (PROXIMITIES): one ray per element, cast from its
-    centre along -normal and stopped at max_mm; misses (and gaps) have no target."""
+    centre along -normal and stopped at max_mm; misses (and gaps) have no target.
+
+    rows: cast only these elements (contact.nearby: the others cannot reach the target); the
+    rest are misses. The ray arrays hold the rows' rays (a bounded ray predicts nothing later)."""
     n = len(normals)
-    directions = -(target_pose[:3, :3].T @ normals.T)
-    origins = into_frame_matrix(target_pose).T @ homogeneous(centres_mm).T
+    rows = np.arange(n) if rows is None else rows
+    directions = -(target_pose[:3, :3].T @ normals[rows].T)
+    origins = into_frame_matrix(target_pose).T @ homogeneous(centres_mm[rows]).T
     found = Probe(np.full(n, -np.inf), np.full(n, -1, dtype=np.int64), np.full((3, n), np.nan),
                   np.full((3, n), np.nan), origins, directions)
     face = engine.first_face_columns(origins, directions, max_mm)
@@ -240,6 +244,7 @@ def probe_nearest(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine
     t = (engine.plane_offsets[faces] - dot_columns(start, m)) / dot_columns(m, ray)
     keep = (t > 0) & (t < max_mm)
     hit, faces, m, ray, start, t = hit[keep], faces[keep], m[:, keep], ray[:, keep], start[:, keep], t[keep]
+    hit = rows[hit]
     found.interpenetration_mm[hit] = t
     found.target_face[hit] = faces
     found.target_points_mm[:, hit] = start + t * ray

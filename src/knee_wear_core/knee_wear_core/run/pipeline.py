@@ -345,8 +345,11 @@ class Outcome:
     cycle_summaries: list = field(default_factory=list)   # per analysed cycle: per surface, per frame dicts
 
 
-def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None) -> Outcome:
-    """The replay on the engines alone: the bag's cycles, looped until the steps are done."""
+def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None,
+                 on_step=None) -> Outcome:
+    """The replay on the engines alone: the bag's cycles, looped until the steps are done.
+
+    on_step(state, cycle summary): called after each step (e.g. run.vtp_maps.write_step)."""
     joint = joint or build_joint(config)
     framer = make_framer(config, bag.metadata)
     streams = pose_streams(config)
@@ -367,6 +370,8 @@ def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progre
                 state = apply_step(state, damage, cycles_per_step(config, bag.metadata, state.step))
                 outcome.frames += config.frames_per_cycle
                 outcome.cycle_summaries.append(cycle_summary(contact))
+                if on_step:
+                    on_step(state, outcome.cycle_summaries[-1])
                 if progress:
                     progress(state.step, config.step_count)
         require(produced > 0, f'{bag.path}: holds no complete cycle of {period} s')

@@ -1,0 +1,75 @@
+"""The natural knee (lenhart2015) at full mesh resolution, progressive, 10 steps: knee-sim run's
+real-time factor (bag seconds analysed per wall second; target >= 1), its transport overhead (run
+wall / simulate wall) and the elements per frame, plus where one cycle's time goes.
+
+Run: .venv/bin/python bench/natural.py [--repeats N]. Each repeat runs `knee-sim simulate` and
+`knee-sim run` on bags/lenhart2015_natural_gait with no flag but --out (the bag names its
+experiment) on a private ROS domain; the medians are reported. The machine is shared: compare
+ratios within one run, not wall times across runs.
+"""
+import argparse
+import json
+import os
+import random
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from common import emit
+
+REPO = Path(__file__).resolve().parents[1]
+BAG = REPO / 'bags' / 'lenhart2015_natural_gait'
+
+
+def timed(command: str, out: Path) -> tuple[float, dict]:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(100 + random.randrange(100)))
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, '-m', 'knee_sim_ros.cli', command, str(BAG), '--out', str(out)], env=env,
+                          capture_output=True, text=True, timeout=3600)
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        sys.exit(f'knee-sim {command} failed ({done.returncode}): {done.stderr[-2000:]}')
+    return wall, json.loads((out / 'summary.json').read_text())
+
+
+def elements_per_frame() -> dict:
+    """Rays cast per frame: every side of every pair casts one per element of its casting surface."""
+    from knee_wear_core.run.pipeline import PipelineConfig, build_joint
+    joint = build_joint(PipelineConfig(geometry='lenhart2015'))
+    per_side = {f'{s.pair.casting.name}->{s.pair.target.name}': len(s.pair.elements) for s in joint.sides}
+    return {'surfaces': {s.name: len(s.elements) for s in joint.surfaces}, 'rays_per_frame': per_side,
+            'elements': sum(len(s.elements) for s in joint.surfaces), 'rays': sum(per_side.values())}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--repeats', type=int, default=1)
+    args = parser.parse_args()
+    sizes = elements_per_frame()
+    sims, runs, equal = [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(args.repeats):
+            sim_wall, sim = timed('simulate', Path(tmp) / f'sim{k}')
+            run_wall, run = timed('run', Path(tmp) / f'run{k}')
+            same = all(abs(run['surfaces'][n][key] - v) <= 1e-9 * abs(v) for n, s in sim['surfaces'].items()
+                       for key, v in s.items() if isinstance(v, float))
+            sims.append(sim_wall), runs.append(run_wall), equal.append(same and run['steps'] == sim['steps'])
+            print(f'repeat {k + 1}: simulate {sim_wall:.1f} s, run {run_wall:.1f} s, {run["steps"]} steps, '
+                  f'summaries equal to 1e-9: {equal[-1]}')
+    from knee_wear_core.bagio import open_bag
+    period = float(open_bag(BAG).metadata['cycle_period_s'])
+    bag_time = run['steps'] * period
+    sim_wall, run_wall = statistics.median(sims), statistics.median(runs)
+    print(f'elements {sizes["elements"]} ({sizes["surfaces"]}), rays per frame {sizes["rays"]}')
+    print(f'real-time factor {bag_time / run_wall:.3f} (target >= 1), transport overhead {run_wall / sim_wall:.2f}')
+    emit({'real_time_factor': bag_time / run_wall, 'transport_overhead': run_wall / sim_wall,
+          'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'bag_time_s': bag_time, 'steps': run['steps'],
+          'elements_per_frame': sizes['elements'], 'rays_per_frame': sizes['rays'],
+          'summaries_equal': all(equal), 'repeats': args.repeats})
+
+
+if __name__ == '__main__':
+    main()
