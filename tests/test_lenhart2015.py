@@ -91,7 +91,7 @@ def test_bag_make_regenerates_the_natural_gait_bit_for_bit(tmp_path):
     for file_name in ('metadata.yaml', 'lenhart2015_natural_gait_0.mcap'):
         assert (made / file_name).read_bytes() == (BAG / file_name).read_bytes(), file_name
     metadata = check_experiment(open_bag(made)).metadata
-    assert metadata['cycle_period_s'] == 1.24 and metadata['cycles_represented'] == 50_000
+    assert metadata['cycle_period_s'] == 1.24 and metadata['cycles_represented'] == 10_000
     assert any('fluoro_kinematics.mot (sha256' in s for s in metadata['sources'])
 
 

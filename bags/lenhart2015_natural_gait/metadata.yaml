@@ -40,7 +40,7 @@ rosbag2_bagfile_information:
     "specimen": "in vivo natural right knee (Lenhart et al. 2015 model, Smith et al. 2018 contact)"
     "activity": "gait"
     "cycles_recorded": "1"
-    "cycles_represented": "50000"
+    "cycles_represented": "10000"
     "cycle_period_s": "1.24"
     "cycle": "one gait cycle: the motion's 125 rows, 1.10-2.34 s (period = its span)"
     "frames": "{\"/knee_sim/fluoroscopy\": \"femur (femur_distal_r) in the tibia (tibia_proximal_r)\", \"/knee_sim/fluoroscopy/patella\": \"patella (patella_r) in the femur (femur_distal_r)\"}"

@@ -15,10 +15,11 @@ FEMUR, TIBIA, PATELLA_BODY = 'femur_distal_r', 'tibia_proximal_r', 'patella_r'
 PAIRS = [BodyPair(FLUOROSCOPY, TIBIA, FEMUR), BodyPair(PATELLA, FEMUR, PATELLA_BODY)]
 SHIPPED = 'lenhart2015'
 """The natural knee's experiment (data/lenhart2015/lenhart2015_natural_knee.yaml): the bag names it."""
-CYCLES_REPRESENTED = 50_000
-"""About three weeks of walking. With seed 000's k, 100,000 cycles wear the patellar cartilage through
-at step 8 of 10 and seed 000's 375,000 at step 7: the measured patellofemoral overlap reaches 9 mm at
-heel strike (peak 39-42 MPa, as in JAM's own results)."""
+CYCLES_REPRESENTED = 10_000
+"""About a week of walking. The measured patellofemoral overlap reaches 9 mm at heel strike, more than
+both layers' thickness at the patella's edge (peak 39-42 MPa, as in JAM's own results); there the
+linear law's (d - delta) / (h - delta) rises as wear removes the layer, so wear runs away: with seed
+000's k, 50,000 cycles wear the patellar cartilage through at step 9 of 10, seed 000's 375,000 at step 7."""
 
 
 def named_experiment() -> dict:

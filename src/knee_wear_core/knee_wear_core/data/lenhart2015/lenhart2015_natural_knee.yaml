@@ -11,7 +11,7 @@
 # longer one (39.6 mm antero-posterior against 32.9 mm) at z < 0, as the medial plateau is.
 schema_version: 1
 name: lenhart2015_natural_knee
-cycles_represented: 50000   # ~3 weeks of walking: 100,000 (or seed 000's 375,000) wear the patellar cartilage through
+cycles_represented: 10000   # ~1 week of walking: 50,000 (or seed 000's 375,000) wear the patellar cartilage through
 cycle_period_s: 1.24
 surfaces:
   tibia:
