@@ -89,4 +89,5 @@ def test_contact_vtp_writes_the_frame_maps_jam_writes(tmp_path):
         assert set(maps.cell_data) == {'tri.pressure', 'tri.proximity', 'tri.thickness', 'tri.wear', 'tri.creep',
                                        'tri.damage'}
     tibia = read_vtp(tmp_path / 'tibia_frame_0000.vtp').cell_data
-    assert np.allclose(tibia['tri.proximity'], jam['tibia_proximity_TF_m'][0], atol=1e-6)
+    loaded = jam['tibia_pressure_TF_pa'][0] > 0   # JAM keeps a proximity where it found no contact too
+    assert np.allclose(tibia['tri.proximity'][loaded], jam['tibia_proximity_TF_m'][0][loaded], atol=1e-6)
