@@ -92,6 +92,9 @@ def _run(args, stops) -> int:
         if not summary['complete']:
             return outcome.report('run', job.out, summary, why, stops.signum, outcome.keep(job.out, summary, recording))
         written = write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves, pool, drawing)
+        if args.vtp:  # the final state (simulate --vtp writes every step; the two agree)
+            from knee_wear_core.run.vtp_maps import write_step
+            write_step(args.vtp, graph.wear.joint, graph.wear.state, graph.curves)
     for path in written:
         print(path)
     print(recording)

@@ -17,6 +17,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--rate', type=float, metavar='R', default=1.0, help=argparse.SUPPRESS)
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='override one pipeline parameter (repeatable), e.g. --set grid_per_compartment=30')
+    parser.add_argument('--vtp', metavar='DIR', help='write each wearing surface as VTP after each step (run: '
+                        'after the last) with wear, creep, damage, thickness, the cycle\'s peak pressure (SI cell data)')
     from . import converge
     converge.configure(parser)
     from .outcome import configure as configure_outcome
@@ -43,6 +45,7 @@ def _simulate(args, stops) -> int:
     from knee_wear_core.run import checkpoint, pipeline  # noqa: F401 (studies: what build_joint and the workers use)
     from knee_wear_core.experiments import studies  # noqa: F401
     from knee_wear_core.run.report import write_outputs
+    from knee_wear_core.run.vtp_maps import write_step
 
     from . import outcome
     from .outcome import Interrupted
@@ -67,6 +70,8 @@ def _simulate(args, stops) -> int:
             for state, contact in pipeline.simulate_steps(job.bag, job.config, job.joint, pool, steps.state):
                 stops.raising = False  # the step is done: it is kept whole
                 steps.add(state, contact, job.config)
+                if args.vtp:
+                    write_step(args.vtp, job.joint, state, steps.cycle_summaries[-1])
                 checkpoint.save_free_dofs(folder, state.step - 1, job.joint.last_free_dofs)
                 checkpoint.save(state, checkpoint.state_path(job.out))
                 progress.update(state.step)

@@ -13,8 +13,21 @@ from .designs import data_file
 
 FEMUR, TIBIA, PATELLA_BODY = 'femur_distal_r', 'tibia_proximal_r', 'patella_r'
 PAIRS = [BodyPair(FLUOROSCOPY, TIBIA, FEMUR), BodyPair(PATELLA, FEMUR, PATELLA_BODY)]
-CYCLES_REPRESENTED = 1_000_000
-"""About a year of walking, as for the DM bags (seed 004)."""
+SHIPPED = 'lenhart2015'
+"""The natural knee's experiment (data/lenhart2015/lenhart2015_natural_knee.yaml): the bag names it."""
+CYCLES_REPRESENTED = 10_000
+"""About a week of walking. The measured patellofemoral overlap reaches 9 mm at heel strike, more than
+both layers' thickness at the patella's edge (peak 39-42 MPa, as in JAM's own results); there the
+linear law's (d - delta) / (h - delta) rises as wear removes the layer, so wear runs away: with seed
+000's k, 50,000 cycles wear the patellar cartilage through at step 9 of 10, seed 000's 375,000 at step 7."""
+
+
+def named_experiment() -> dict:
+    """The bag's `experiment` metadata: the shipped experiment by name (wherever the bag is made or
+    the package installed) and the sha256 of each mesh it reads, relative to the file."""
+    from .generate import shipped_experiment
+    from .schema import read_experiment
+    return {'shipped': SHIPPED, 'mesh_sha256': read_experiment(shipped_experiment(SHIPPED)).mesh_sha256}
 
 
 def lenhart2015_natural_gait(path) -> Path:
@@ -28,5 +41,6 @@ def lenhart2015_natural_gait(path) -> Path:
                 'resolution': 'translations 1e-7 m, quaternion components 1e-8',
                 'sources': ['data/lenhart2015/fluoro_kinematics.mot: measured gait kinematics of every model '
                                'coordinate (clnsmith/opensim-jam a88276f, Apache-2.0)',
-                               'data/lenhart2015/lenhart2015.osim: knee_r and pf_r CustomJoints']}
+                               'data/lenhart2015/lenhart2015.osim: knee_r and pf_r CustomJoints'],
+                'experiment': named_experiment()}
     return import_opensim_motion(motion, path, PAIRS, model_path=model, metadata=metadata)

@@ -106,7 +106,8 @@ class PipelineConfig:
 
 
 PARAMETERS = {  # name: (description, low, high) for the nodes' declared parameters
-    'geometry': ('shipped experiment: dm (DM TKR insert on femoral component) or patellofemoral', None, None),
+    'geometry': ('shipped experiment: dm (DM TKR insert on femoral component), patellofemoral or lenhart2015 '
+                 '(the natural knee)', None, None),
     'experiment': ('experiment file (YAML, docs/experiments.md); empty = the shipped one of geometry', None, None),
     'grid_per_compartment': ('N x N contact elements per compartment (seeds: 50)', 4, 400),
     'contact_mode': ('load: free DOFs balance the axial force; kinematic: the whole pose prescribed; '
@@ -351,12 +352,17 @@ class Outcome:
         self.cycle_summaries.append(cycle_summary(contact))
 
 
-def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None) -> Outcome:
-    """The replay on the engines alone: the bag's cycles, looped until the steps are done."""
+def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None,
+                 on_step=None) -> Outcome:
+    """The replay on the engines alone: the bag's cycles, looped until the steps are done.
+
+    on_step(state, cycle summary): called after each step (e.g. run.vtp_maps.write_step)."""
     joint = joint or build_joint(config)
     outcome = Outcome(initial_state(joint), 0)
     for state, contact in simulate_steps(bag, config, joint, pool):
         outcome.add(state, contact, config)
+        if on_step:
+            on_step(state, outcome.cycle_summaries[-1])
         if progress:
             progress(state.step, config.step_count)
     return outcome
