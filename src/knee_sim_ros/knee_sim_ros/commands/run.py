@@ -15,6 +15,7 @@ AHEAD_CYCLES = 2      # cycles framed but not yet analysed before the replay wai
 RECORD_WAIT_S = 2.0   # at the end, the longest wait for the last outputs to reach the recorder
 STOPPED_RECORD_WAIT_S = 0.3   # the same for a stopped run, whose cycle in flight is never finished
 STALL_S = 60.0        # no sample, frame or step for this long: something is wrong, stop
+INTRUDER_CHECK_S = 1.0  # how often the graph looks for publishers on its topics other than its own
 CHECK_S = 0.02        # how often the graph's progress and end are looked at
 
 
@@ -110,6 +111,7 @@ class _Watch:
         import time
         self.graph, self.progress, self.stops = graph, progress, stops
         self.idle_since, self.seen, self.changed = None, None, time.monotonic()
+        self.next_intruder_check = 0.0
         self.why = None
 
     def finished(self) -> bool:
@@ -127,6 +129,12 @@ class _Watch:
             self.why = failure
             return True
         now = time.monotonic()
+        if now >= self.next_intruder_check:
+            self.next_intruder_check = now + INTRUDER_CHECK_S
+            self.why = graph.intruder()
+            if self.why:
+                contact.get_logger().error(f'{self.why}; stopping')
+                return True
         state = (sum(contact.received.values()), contact.frames_out, wear.state.step)
         if state != self.seen:
             self.seen, self.changed = state, now
@@ -185,6 +193,21 @@ class Graph:
         self.curves = None
         from knee_wear_core.run import pipeline
         self.streams = set(pipeline.topics(job.config))
+
+    def intruder(self) -> str | None:
+        """Why the run cannot be trusted if a topic of the graph has a publisher that is not the
+        graph's own (each of its topics has one): another knee-sim run, node or player on the same
+        ROS domain, whose messages would mix with this run's and change its results unseen."""
+        import os
+        node = self.contact
+        for topic in sorted(self.streams | set(self.topics)):
+            count = node.count_publishers(topic)
+            if count > 1:
+                domain = os.environ.get('ROS_DOMAIN_ID', '0')
+                return (f'{topic} has {count} publishers, this graph one: another graph or player publishes '
+                        f'on ROS domain {domain}, and its messages would mix with this run\'s; give each run a '
+                        f'domain of its own (export ROS_DOMAIN_ID=N)')
+        return None
 
     def add_replay(self, rate: float, loops: int) -> None:
         """The replay, paused until every publisher of the graph has its readers (spin starts it)."""
