@@ -12,6 +12,8 @@ mode with axial translation and varus-valgus free and a 70/30 medial/lateral spl
 pf_static_split(): seed 000's static contact test (Table 1) on the parametric joint: the unworn
 patella in load mode at one flexion (femur against patella) under the test's total force, per facet.
 """
+from dataclasses import replace
+
 import numpy as np
 
 from ..contact.pair import ContactPair
@@ -32,22 +34,41 @@ PF_STATIC_FORCE_N = 423.0   # seed 000 Table 1: 182 + 241 N measured
 
 
 def pf_joint(design: PatellofemoralDesign = PatellofemoralDesign(), per_compartment: int = 50,
-             wear_factor: float = PF_WEAR_FACTOR, material: Material = PF_MATERIAL, engine: str = 'embree') -> Joint:
-    """Patella (primary) and trochlea, each with a per_compartment^2 grid per compartment."""
+             wear_factor: float | None = None, material: Material = PF_MATERIAL, engine: str = 'embree',
+             modulus_mpa: float | None = None, thickness_scale: float = 1.0) -> Joint:
+    """Patella (primary) and trochlea, each with a per_compartment^2 grid per compartment.
+
+    wear_factor, modulus_mpa, thickness_scale: a sensitivity study's changes (None, 1: the study's)."""
     patella, trochlea = pf_patella(design), pf_trochlea(design)
-    elements = [grid_elements(s, surface_thickness(s, 'closest'), per_compartment) for s in (patella, trochlea)]
+    wear_factor, material = _varied(wear_factor, PF_WEAR_FACTOR, material, modulus_mpa)
+    elements = [grid_elements(s, _scaled(surface_thickness(s, 'closest'), thickness_scale), per_compartment)
+                for s in (patella, trochlea)]
     return two_layer_joint(patella, elements[0], wear_factor, trochlea, elements[1], wear_factor, material,
                            'linear', engine, free=('si',))
 
 
-def dm_joint(per_compartment: int = 50, wear_factor: float = DM_WEAR_FACTOR, material: Material = DM_MATERIAL,
+def dm_joint(per_compartment: int = 50, wear_factor: float | None = None, material: Material = DM_MATERIAL,
              thickness_mm: float = DM_THICKNESS_MM, medial_fraction: float = DM_MEDIAL_FRACTION,
-             engine: str = 'embree', creeps: bool = True) -> Joint:
+             engine: str = 'embree', creeps: bool = True, modulus_mpa: float | None = None,
+             thickness_scale: float = 1.0) -> Joint:
     """DM insert (wears and creeps) against the rigid DM femoral component."""
     insert, femur = dm_insert(), dm_femur()
-    pair = ContactPair(insert, grid_elements(insert, thickness_mm, per_compartment), femur, material, 'linear',
-                       engine=engine)
+    wear_factor, material = _varied(wear_factor, DM_WEAR_FACTOR, material, modulus_mpa)
+    pair = ContactPair(insert, grid_elements(insert, _scaled(thickness_mm, thickness_scale), per_compartment), femur,
+                       material, 'linear', engine=engine)
     return Joint(WearSurface(pair, wear_factor, creeps=creeps), free=('si', 'vv'), medial_fraction=medial_fraction)
+
+
+def _varied(wear_factor, study_wear_factor, material: Material, modulus_mpa) -> tuple[float, Material]:
+    """The wear factor and material of a study with a sensitivity run's changes (None: unchanged)."""
+    if modulus_mpa is not None:
+        material = replace(material, modulus_mpa=float(modulus_mpa))
+    return (study_wear_factor if wear_factor is None else float(wear_factor)), material
+
+
+def _scaled(thickness_mm, scale: float):
+    """Thickness times the scale; the very same value at 1, so unscaled studies stay bit-identical."""
+    return thickness_mm if scale == 1.0 else thickness_mm * scale
 
 
 def pf_static_split(design, per_compartment, flexion_deg=PF_STATIC_FLEXION_DEG, force_n=PF_STATIC_FORCE_N) -> dict:

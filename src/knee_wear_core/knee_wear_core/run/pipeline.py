@@ -62,6 +62,17 @@ class PipelineConfig:
     cycles: float = 0.0                  # 0: the cycles the experiment represents
     damage_threshold_mm: float = DEFAULT_THRESHOLD_MM
     contact_workers: int = DEFAULT_WORKERS  # processes solving a cycle's segments; 0 = in this process
+    # the study's own material and loading unless set (sensitivity studies: knee-sim sweep)
+    modulus_mpa: float = 0.0             # 0: the study's (pf 1.5, dm 463)
+    thickness_scale: float = 1.0
+    wear_factor_mm3_nm: float = 0.0      # 0: the study's k, mm^3/(N m)
+    load_scale: float = 1.0
+    pose_offset_x_mm: float = 0.0        # the opposing surface moved in the primary's frame (pose_offset)
+    pose_offset_y_mm: float = 0.0
+    pose_offset_z_mm: float = 0.0
+    pose_offset_x_deg: float = 0.0
+    pose_offset_y_deg: float = 0.0
+    pose_offset_z_deg: float = 0.0
 
     def __post_init__(self):
         require(self.geometry in PRESETS, f'parameter geometry: {self.geometry!r} is not one of {sorted(PRESETS)}')
@@ -75,6 +86,13 @@ class PipelineConfig:
         require(self.grid_per_compartment >= 4, 'parameter grid_per_compartment: must be >= 4')
         require(self.cycle_period_s >= 0, 'parameter cycle_period_s: must be >= 0')
         require(0 <= self.contact_workers <= MAX_WORKERS, f'parameter contact_workers: must lie in 0..{MAX_WORKERS}')
+        for name in STUDY_PARAMETERS:
+            low, high = PARAMETERS[name][1:]
+            value = getattr(self, name)
+            require(np.isfinite(value) and low <= value <= high,
+                    f'parameter {name}: must lie in {low}..{high}, got {value}')
+        require(self.thickness_scale > 0 and self.load_scale > 0,
+                'parameters thickness_scale and load_scale: must be > 0')
 
     @classmethod
     def from_mapping(cls, values: dict) -> 'PipelineConfig':
@@ -119,7 +137,20 @@ PARAMETERS = {  # name: (description, low, high) for the nodes' declared paramet
     'damage_threshold_mm': ('damage depth above which an element counts as damaged area (mm)', 0.0, 10.0),
     'contact_workers': ('worker processes solving each cycle\'s contact segments side by side; 0 = in the '
                         'calling process. Results do not depend on it', 0, MAX_WORKERS),
+    'modulus_mpa': ('elastic modulus E of the layers in MPa; 0 = the study\'s (patellofemoral 1.5, dm 463)',
+                    0.0, 1e6),
+    'thickness_scale': ('factor on every layer thickness (1 = the study\'s)', 0.0, 100.0),
+    'wear_factor_mm3_nm': ('Archard wear factor k in mm^3/(N m) of every wearing surface; 0 = the study\'s',
+                           0.0, 1.0),
+    'load_scale': ('factor on the applied axial force in load mode (1 = as recorded)', 0.0, 100.0),
+    **{f'pose_offset_{axis}_{unit}': (f'{kind} of the opposing surface {how} the primary surface\'s {axis} axis '
+                                      f'({unit}), applied to every pose; 0 = as recorded', -limit, limit)
+       for axis in 'xyz' for unit, kind, how, limit in (('mm', 'translation', 'along', 100.0),
+                                                         ('deg', 'rotation', 'about', 90.0))},
 }
+STUDY_PARAMETERS = ('modulus_mpa', 'thickness_scale', 'wear_factor_mm3_nm', 'load_scale',
+                    *(f'pose_offset_{axis}_{unit}' for unit in ('mm', 'deg') for axis in 'xyz'))
+JOINT_PARAMETERS = ('geometry', 'grid_per_compartment', 'modulus_mpa', 'thickness_scale', 'wear_factor_mm3_nm')
 
 
 def contact_pool(config: PipelineConfig):
@@ -140,10 +171,12 @@ def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
     from ..experiments.studies import dm_joint, pf_joint
     key = (joint_recipe(config), engine)
     if key not in _BUILT:
+        study = {'modulus_mpa': config.modulus_mpa or None, 'thickness_scale': config.thickness_scale,
+                 'wear_factor': config.wear_factor_mm3_nm or None, 'engine': engine}
         if config.geometry == 'dm':
-            joint = dm_joint(config.grid_per_compartment, engine=engine)
+            joint = dm_joint(config.grid_per_compartment, **study)
         else:
-            joint = pf_joint(per_compartment=config.grid_per_compartment, engine=engine)
+            joint = pf_joint(per_compartment=config.grid_per_compartment, **study)
         if engine == 'embree':
             joint.recipe = key[0]
         _BUILT[key] = joint
@@ -152,7 +185,7 @@ def build_joint(config: PipelineConfig, engine: str = 'embree') -> Joint:
 
 def joint_recipe(config: PipelineConfig) -> PipelineConfig:
     """The settings build_joint reads, the rest at their defaults: equal recipes, equal joints."""
-    return PipelineConfig(geometry=config.geometry, grid_per_compartment=config.grid_per_compartment)
+    return PipelineConfig(**{name: getattr(config, name) for name in JOINT_PARAMETERS})
 
 
 def total_cycles(config: PipelineConfig, metadata: dict) -> float:
@@ -186,7 +219,26 @@ def analysis_to_cycle(config: PipelineConfig, analysis: AnalysisCycle) -> Cycle:
     poses = analysis.poses
     if config.preset.invert_pose and config.pose_source == 'fluoroscopy':
         poses = np.array([invert(p) for p in poses])
-    return Cycle(analysis.times_s, poses, analysis.axial_force_n, f'cycle {analysis.index}', analysis.period_s)
+    offset = pose_offset(config)
+    if offset is not None:
+        poses = offset @ poses
+    force = analysis.axial_force_n
+    if config.load_scale != 1.0 and force is not None:
+        force = np.asarray(force) * config.load_scale
+    return Cycle(analysis.times_s, poses, force, f'cycle {analysis.index}', analysis.period_s)
+
+
+def pose_offset(config: PipelineConfig) -> np.ndarray | None:
+    """The 4x4 that moves the opposing surface in the primary surface's frame (mm), or None.
+
+    Rotation R = Rx Ry Rz about the primary surface's origin (the patella's ridge apex, the
+    insert's origin), then the translation, as seed 000 perturbs the bone pose by +-1 mm / +-1 deg."""
+    shift = [getattr(config, f'pose_offset_{axis}_mm') for axis in 'xyz']
+    turn = [getattr(config, f'pose_offset_{axis}_deg') for axis in 'xyz']
+    if not any(shift) and not any(turn):
+        return None
+    from ..geometry.transforms import pose_matrix
+    return pose_matrix(shift, np.radians(turn))
 
 
 @dataclass
