@@ -12,7 +12,7 @@ SRC = Path(__file__).resolve().parents[1] / 'src'
 LAYERS = {
     # a subpackage may import its own modules and those of lower layers only
     'knee_wear_core': [['errors'], ['geometry'], ['bagio', 'contact'], ['wear'], ['joint'], ['experiments'],
-                       ['run']],
+                       ['run'], ['studies']],
     'knee_sim_ros': [['allocator'], ['parameters'], ['messages'], ['nodes'], ['commands'], ['cli']],
 }
 

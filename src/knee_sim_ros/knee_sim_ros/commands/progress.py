@@ -4,8 +4,8 @@ import time
 
 
 class Progress:
-    def __init__(self, label: str, total: int, stream=sys.stderr):
-        self.label, self.total, self.stream = label, max(int(total), 1), stream
+    def __init__(self, label: str, total: int, stream=sys.stderr, unit: str = 'step'):
+        self.label, self.total, self.stream, self.unit = label, max(int(total), 1), stream, unit
         self.start = time.perf_counter()
         self._shown = (None, 0.0)
         self.update(0, total)
@@ -20,7 +20,7 @@ class Progress:
         width = 30
         filled = int(width * min(done, total) / total)
         elapsed = time.perf_counter() - self.start
-        self.stream.write(f'\r{self.label} [{"#" * filled}{"." * (width - filled)}] step {done}/{total} '
+        self.stream.write(f'\r{self.label} [{"#" * filled}{"." * (width - filled)}] {self.unit} {done}/{total} '
                           f'{elapsed:6.1f} s')
         self.stream.flush()
 

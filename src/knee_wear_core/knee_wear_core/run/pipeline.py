@@ -391,7 +391,9 @@ def contact_arrays(contact: dict[str, SurfaceContact]) -> dict[str, tuple]:
 
 def cycle_summary(contact: dict[str, SurfaceContact]) -> dict:
     """Force, area and peak pressure over the cycle, per surface (for the plots)."""
+    from .frames import surface_frames
     return {name: {'time_s': c.frames.times_s.tolist(),
+                   'frames': surface_frames(c.frames.times_s, c.results),
                    'force_n': [r.summary.total_force_n for r in c.results],
                    'contact_area_mm2': [r.summary.contact_area_mm2 for r in c.results],
                    'peak_pressure_mpa': [r.summary.peak_pressure_mpa for r in c.results],

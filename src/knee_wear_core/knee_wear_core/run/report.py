@@ -42,6 +42,10 @@ def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_
     drawing = drawing or start_pictures(out, joint, state, cycle_curves, pool)
     written = [out / 'summary.json']
     write_json(written[0], summary)
+    per_frame = {name: c['frames'] for name, c in (cycle_curves or {}).items() if 'frames' in c}
+    if per_frame:
+        from .frames import write_frames
+        written.append(write_frames(out, per_frame))
     for surface in joint.surfaces:
         mesh = worn_mesh(surface.pair.casting, surface.elements, state.surfaces[surface.name].damage_mm)
         written.append(export_worn(mesh, out / f'worn_{surface.name}.stl'))
