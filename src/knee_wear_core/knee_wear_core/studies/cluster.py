@@ -82,6 +82,6 @@ def _take(run: Run, future, out: Path, outcome: SweepOutcome, report) -> None:
         outcome.failed[run.name] = result['error']
         report(f'run {run.name} failed: {result["error"]}')
         return
-    if store.store(out, run.name, result['files']):
+    if store.store(out, run.name, result['files'], result['worker']):
         outcome.stored.append(run.name)
         outcome.workers[run.name] = result['worker']

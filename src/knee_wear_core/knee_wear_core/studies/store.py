@@ -34,7 +34,7 @@ def clear_partials(out: Path) -> int:
     return len(found)
 
 
-def store(out: Path, name: str, files: dict[str, bytes]) -> bool:
+def store(out: Path, name: str, files: dict[str, bytes], worker: str = '') -> bool:
     """Write the run's files (summary.json last) and rename them into out/name; False if it was there."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -53,7 +53,7 @@ def store(out: Path, name: str, files: dict[str, bytes]) -> bool:
             return False
         raise
     with open(out / LOG, 'a') as log:
-        log.write(json.dumps({'run': name, 'pid': os.getpid()}) + '\n')
+        log.write(json.dumps({'run': name, 'worker': worker}) + '\n')
     return True
 
 
