@@ -99,6 +99,38 @@ float64 x
 float64 y
 float64 z
 """,
+    'diagnostic_msgs/DiagnosticArray': """\
+# This message is used to send diagnostic information about the state of the robot.
+std_msgs/Header header # for timestamp
+DiagnosticStatus[] status # an array of components being reported on
+""",
+    'diagnostic_msgs/DiagnosticStatus': """\
+# This message holds the status of an individual component of the robot.
+
+# Possible levels of operations.
+byte OK=0
+byte WARN=1
+byte ERROR=2
+byte STALE=3
+
+# Level of operation enumerated above.
+byte level
+# A description of the test/component reporting.
+string name
+# A description of the status.
+string message
+# A hardware unique string.
+string hardware_id
+# An array of values associated with the status.
+KeyValue[] values
+
+""",
+    'diagnostic_msgs/KeyValue': """\
+# What to label this value when viewing.
+string key
+# A value to track over time.
+string value
+""",
     'geometry_msgs/Quaternion': """\
 # This represents an orientation in free space in quaternion form.
 

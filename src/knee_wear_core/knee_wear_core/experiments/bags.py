@@ -160,8 +160,13 @@ def _patella_stream(period_s, flexion_times_ns, flexion_rad) -> list:
     return stream
 
 
+def _measured_makers() -> dict:
+    from .measured import pf_static_measured, pf_static_test
+    return {'pf_static_test': pf_static_test, 'pf_static_measured': pf_static_measured}
+
+
 MAKERS = {'dm_fluoro_gait': dm_fluoro_gait, 'dm_simulator_gait': dm_simulator_gait,
-          'force5_patellofemoral': force5_patellofemoral}
+          'force5_patellofemoral': force5_patellofemoral, **_measured_makers()}
 
 
 def make_bags(out_dir, names=None) -> list[Path]:
