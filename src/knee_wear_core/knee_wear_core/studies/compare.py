@@ -90,3 +90,27 @@ def _poses_at(times_s, series) -> np.ndarray:
     """The run's pose at the frame nearest each time (poses are not interpolated entrywise)."""
     index = np.abs(series['time_s'][None, :] - np.asarray(times_s)[:, None]).argmin(axis=1)
     return series['pose'][index]
+
+
+def to_markdown(result: dict) -> str:
+    """Seed 002 Table 3's layout: per surface and compartment, each quantity's scores."""
+    lines = ['| surface | compartment | quantity | RMSE | NRMSE | Pearson r | p | COP distance mean / max (mm) |',
+             '|---|---|---|---|---|---|---|---|']
+    for surface, entry in result['surfaces'].items():
+        for group, scores in entry['groups'].items():
+            cop = scores['cop_distance']
+            cop_text = f'{cop["mean_mm"]:.2f} / {cop["max_mm"]:.2f}' if cop else 'not measured'
+            for key, label in QUANTITIES.items():
+                s = scores[key]
+                lines.append(f'| {surface} | {group} | {label} | {s["rmse"]:.4g} | {_number(s["nrmse"], ".3f")} | '
+                             f'{_number(s["pearson_r"], ".3f")} | {_number(s["p_value"], ".3g")} | {cop_text} |')
+        if 'kinematics' in entry:
+            k = entry['kinematics']
+            lines += ['', f'{surface} kinematics RMS over {k["frames"]} frames: translation '
+                          f'{k["translation_rms_mm"]:.3f} mm, rotation {k["rotation_rms_deg"]:.3f} deg']
+    lines += ['', 'r and p: none where a series is constant (a static test); NRMSE = RMSE / measured peak.']
+    return '\n'.join(lines) + '\n'
+
+
+def _number(value, spec: str) -> str:
+    return '-' if value is None else format(value, spec)

@@ -54,9 +54,9 @@ def read_bag(path, prefix: str, pose_topic: str, last_cycle: bool = False) -> di
     poses = []
     for raw, msg in bag.decoded_messages(topics + [pose_topic]):
         if raw.channel.topic == pose_topic:
-            poses.append((_stamp_s(msg), _pose_mm(msg)))
+            poses.append((_stamp_ns(msg), _pose_mm(msg)))
         else:
-            rows[raw.channel.topic].append((_stamp_s(msg), _statuses(msg)))
+            rows[raw.channel.topic].append((_stamp_ns(msg), _statuses(msg)))
     out = {}
     for topic, frames in rows.items():
         if not frames:
@@ -68,8 +68,9 @@ def read_bag(path, prefix: str, pose_topic: str, last_cycle: bool = False) -> di
     return out
 
 
-def _stamp_s(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+def _stamp_ns(msg) -> int:
+    """The stamp in integer ns: as seconds since 1970 a float keeps only 0.2 us."""
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 def _pose_mm(msg) -> np.ndarray:
@@ -104,4 +105,4 @@ def _assemble(frames: list, poses: list) -> dict:
     if poses:
         stamps = np.array([t for t, _ in poses])
         pose = np.array([poses[int(np.argmin(np.abs(stamps - t)))][1] for t in times])
-    return {'time_s': times - times[0], 'groups': groups, 'pose': pose}
+    return {'time_s': (times - times[0]) * 1e-9, 'groups': groups, 'pose': pose}
