@@ -19,6 +19,7 @@ SUBCOMMANDS = {
     'simulate': ('knee_sim_ros.commands.simulate', 'contact and wear over a bag, engines only (no ROS)'),
     'run': ('knee_sim_ros.commands.run', 'replay a bag through the ROS 2 node graph (main job)'),
     'compare': ('knee_sim_ros.commands.compare', 'score a run\'s contact against a measured bag'),
+    'report': ('knee_sim_ros.commands.report', 'one self-contained HTML page of a run, sweep or comparison'),
     'sweep': ('knee_sim_ros.commands.sweep', 'sensitivity study: many simulate runs on dask workers'),
 }
 

@@ -41,6 +41,9 @@ def run(args) -> int:
         summary['wall_time_s'] = time.perf_counter() - start
         curves = outcome.cycle_summaries[-1] if outcome.cycle_summaries else None
         written = write_outputs(job.out, job.joint, outcome.state, summary, curves, pool)
+        from knee_wear_core.studies.execute import PARAMETERS, parameters_json
+        (job.out / PARAMETERS).write_bytes(parameters_json(job.bag.path, job.config))
+        written.append(job.out / PARAMETERS)
     for path in written:
         print(path)
     return 0

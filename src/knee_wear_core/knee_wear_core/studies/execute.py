@@ -37,6 +37,11 @@ def simulate_run(bag_path: str, parameters: dict) -> dict:
     with tempfile.TemporaryDirectory(prefix='knee-sim-run-') as folder:
         written = write_outputs(folder, joint, outcome.state, summary, curves)
         files = {path.name: path.read_bytes() for path in written}
-    files[PARAMETERS] = (json.dumps({'bag': str(bag_path), **asdict(config)}, indent=2, sort_keys=True)
-                         + '\n').encode()
+    files[PARAMETERS] = parameters_json(bag_path, config)
     return {'files': files, 'summary': summary, 'worker': f'{socket.gethostname()}:{os.getpid()}'}
+
+
+def parameters_json(bag_path, config: pipeline.PipelineConfig) -> bytes:
+    """parameters.json of a run folder: the bag (absolute) and every pipeline parameter."""
+    return (json.dumps({'bag': str(Path(bag_path).resolve()), **asdict(config)}, indent=2, sort_keys=True)
+            + '\n').encode()
