@@ -37,6 +37,7 @@ def run(args) -> int:
     from .setup import prepare
     if args.jobs < 1:
         raise InputError(f'--jobs must be >= 1, got {args.jobs}')
+    _stop_on_signals()
     start = time.perf_counter()
     args.mode = args.steps = args.cycles = None
     job = prepare(args)
@@ -63,6 +64,18 @@ def run(args) -> int:
     for path in written:
         print(path)
     return 1 if outcome.failed else 0
+
+
+def _stop_on_signals() -> None:
+    """SIGINT and SIGTERM stop the sweep the same way (cluster closed, finished runs kept), also
+    where a shell started the command in the background with SIGINT ignored."""
+    import signal
+
+    def stop(number, frame):
+        raise KeyboardInterrupt(signal.Signals(number).name)
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
 
 
 def _base(config) -> dict:
