@@ -87,3 +87,24 @@ def test_the_shipped_static_test_against_seed_000_table_1(tmp_path):
         assert groups[side]['force_n']['measured_mean'] == {'medial': 182.0, 'lateral': 241.0}[side]
         assert groups[side]['force_n']['nrmse'] < 0.3 and groups[side]['area_mm2']['nrmse'] < 0.4
         assert groups[side]['force_n']['pearson_r'] is None     # constant: r is undefined, not made up
+
+
+def test_a_pressure_map_scores_as_its_per_compartment_summary(tmp_path):
+    """The measurement as a sensor's per-cell map (PointCloud2) gives the same scores as the same
+    measurement summed per compartment: two loaded medial cells at (3, 4, 0) mm, one unloaded lateral."""
+    from knee_wear_core.studies import compare, series
+    run, summarised = made_up_pair(tmp_path)
+    maps = []
+    for k, force in enumerate(MEASURED_FORCE):
+        area_m2 = (100.0 + k) * 1e-6 / 2
+        cells = [[3e-3, 4e-3, 0.0, force / (2 * area_m2), area_m2, 0.0]] * 2 + [[0.0, 0.0, 9e-3, 0.0, 1e-5, 1.0]]
+        maps.append((START_NS + k * 100_000_000, np.array(cells)))
+    mapped = measured_bag(tmp_path / 'mapped', {'subject': 'made up'}, 'patella', [], maps=maps)
+    model = series.read_run(run)
+    from_map = compare.compare(model, series.read_measured(mapped))['surfaces']['patella']['groups']['medial']
+    from_summary = compare.compare(model, series.read_measured(summarised))['surfaces']['patella']['groups']['medial']
+    for quantity in ('force_n', 'area_mm2'):
+        for key in ('rmse', 'nrmse', 'pearson_r'):
+            expected = from_summary[quantity][key]
+            assert from_map[quantity][key] == (None if expected is None else pytest.approx(expected, rel=1e-9))
+    assert from_map['cop_distance']['mean_mm'] == pytest.approx(5.0, rel=1e-9)

@@ -19,6 +19,11 @@ from .sources import START_NS, joint_state, stamp, transform, write_bag
 from .studies import PF_STATIC_FLEXION_DEG, PF_STATIC_FORCE_N
 
 DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
+POINT_CLOUD2 = 'sensor_msgs/msg/PointCloud2'
+PRESSURE_FIELDS = ('x', 'y', 'z', 'pressure', 'area', 'compartment')
+"""A pressure map's per-cell fields, float64: centre (m, the surface's frame), pressure (Pa),
+cell area (m^2), compartment (0 medial, 1 lateral)."""
+COMPARTMENTS = ('medial', 'lateral')
 MEASURED_POSE = '/knee_sim/measured/pose'
 SEED_000 = ('seed 000 (computational wear simulation of patellofemoral articular cartilage during in vitro '
             'testing), Table 1: static contact test, Tekscan-measured force and area per facet')
@@ -28,8 +33,18 @@ STATIC_RATE_HZ = 100
 MEASURED_RATE_HZ = 10
 
 
-def measured_topic(surface: str) -> str:
-    return f'/knee_sim/measured/{surface}/summary'
+def measured_topic(surface: str, leaf: str = 'summary') -> str:
+    return f'/knee_sim/measured/{surface}/{leaf}'
+
+
+def pressure_message(time_ns: int, surface: str, cells: np.ndarray) -> dict:
+    """PointCloud2 of cells (n, 6) in PRESSURE_FIELDS order, float64, little-endian."""
+    cells = np.ascontiguousarray(cells, '<f8')
+    fields = [{'name': name, 'offset': 8 * i, 'datatype': 8, 'count': 1} for i, name in enumerate(PRESSURE_FIELDS)]
+    return {'header': {'stamp': stamp(time_ns), 'frame_id': surface}, 'height': 1, 'width': len(cells),
+            'fields': fields, 'is_bigendian': False, 'point_step': 8 * len(PRESSURE_FIELDS),
+            'row_step': 8 * len(PRESSURE_FIELDS) * len(cells), 'data': np.frombuffer(cells.tobytes(), np.uint8),
+            'is_dense': True}
 
 
 def summary_message(time_ns: int, surface: str, groups: dict) -> dict:
@@ -44,10 +59,17 @@ def summary_message(time_ns: int, surface: str, groups: dict) -> dict:
     return {'header': {'stamp': stamp(time_ns), 'frame_id': surface}, 'status': statuses}
 
 
-def measured_bag(path, metadata: dict, surface: str, frames: list, poses_m: list | None = None) -> Path:
-    """frames: [(time_ns, groups)]; poses_m: [(time_ns, 4x4 opposing surface in the surface's frame, m)]."""
-    topics = {measured_topic(surface): DIAGNOSTIC_ARRAY}
-    stream = [(t, measured_topic(surface), summary_message(t, surface, groups)) for t, groups in frames]
+def measured_bag(path, metadata: dict, surface: str, frames: list, poses_m: list | None = None,
+                 maps: list | None = None) -> Path:
+    """frames: [(time_ns, groups)]; poses_m: [(time_ns, 4x4 opposing surface in the surface's frame, m)];
+    maps: [(time_ns, cells (n, 6) as PRESSURE_FIELDS)], a pressure sensor's per-cell map."""
+    topics, stream = {}, []
+    if frames:
+        topics[measured_topic(surface)] = DIAGNOSTIC_ARRAY
+        stream += [(t, measured_topic(surface), summary_message(t, surface, groups)) for t, groups in frames]
+    if maps:
+        topics[measured_topic(surface, 'pressure')] = POINT_CLOUD2
+        stream += [(t, measured_topic(surface, 'pressure'), pressure_message(t, surface, cells)) for t, cells in maps]
     if poses_m:
         topics[MEASURED_POSE] = TRANSFORM_STAMPED
         stream += [(t, MEASURED_POSE, _pose_message(t, surface, pose)) for t, pose in poses_m]

@@ -72,8 +72,12 @@ def compare(run: dict, measured: dict) -> dict:
         require(keep.any(), f'{surface}: no measured frame within the run\'s {span} s')
         times = meas['time_s'][keep]
         entry = {'frames': int(keep.sum()), 'groups': {}}
+        entry['not_in_run'] = sorted(set(meas['groups']) - set(model['groups']))
+        require(set(meas['groups']) & set(model['groups']),
+                f'{surface}: no measured compartment {sorted(meas["groups"])} is in the run {sorted(model["groups"])}')
         for group, values in meas['groups'].items():
-            require(group in model['groups'], f'{surface}: the run has no compartment {group!r}')
+            if group not in model['groups']:
+                continue
             ours = model['groups'][group]
             scores = {q: error_metrics(at_times(times, model['time_s'], ours[q]), values[q][keep])
                       for q in QUANTITIES}

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..bagio import open_bag
 from ..errors import require
-from ..experiments.measured import MEASURED_POSE
+from ..experiments.measured import COMPARTMENTS, MEASURED_POSE, PRESSURE_FIELDS
 from ..run.frames import FILE as FRAMES_FILE
 
 RUN_SUMMARY = '/knee_sim/contact/{}/summary'
@@ -29,6 +29,8 @@ def read_run(folder) -> dict:
 
 def read_measured(path) -> dict:
     series = read_bag(path, '/knee_sim/measured/', MEASURED_POSE)
+    for surface, maps in read_pressure_maps(path).items():
+        series.setdefault(surface, _assemble(maps, _poses(path, MEASURED_POSE)))
     require(series, f'{path}: no /knee_sim/measured/<surface>/summary topic (docs/streams.md, Measured contact)')
     return series
 
@@ -66,6 +68,52 @@ def read_bag(path, prefix: str, pose_topic: str, last_cycle: bool = False) -> di
         surface = topic[len(prefix):-len('/summary')]
         out[surface] = _assemble(frames, poses)
     return out
+
+
+def read_pressure_maps(path) -> dict:
+    """Per surface, [(stamp ns, statuses)] of each /knee_sim/measured/<surface>/pressure map,
+    summed per compartment as the run's summaries are (force, area in contact, COP)."""
+    bag = open_bag(path)
+    topics = [c.topic for c in bag.channels if c.topic.startswith('/knee_sim/measured/')
+              and c.topic.endswith('/pressure')]
+    out = {}
+    for raw, msg in bag.decoded_messages(topics):
+        surface = raw.channel.topic[len('/knee_sim/measured/'):-len('/pressure')]
+        out.setdefault(surface, []).append((_stamp_ns(msg), _map_statuses(raw.channel.topic, msg)))
+    return out
+
+
+def _map_statuses(topic: str, msg) -> dict:
+    cells = cloud_columns(topic, msg)
+    load = cells['pressure'] * cells['area']
+    groups = {'total': np.ones(len(load), bool)}
+    groups.update({name: cells['compartment'] == i for i, name in enumerate(COMPARTMENTS)})
+    out = {}
+    for name, rows in groups.items():
+        force = float(load[rows].sum())
+        values = {'total_force_n': force, 'contact_area_m2': float(cells['area'][rows & (cells['pressure'] > 0)].sum())}
+        if force > 0:
+            values.update({f'cop_{a}_m': float(load[rows] @ cells[a][rows]) / force for a in 'xyz'})
+        out[name] = values
+    return out
+
+
+def cloud_columns(topic: str, msg) -> dict:
+    """The float64 fields of a PointCloud2 (PRESSURE_FIELDS) as columns."""
+    offsets = {f.name: (f.offset, f.datatype) for f in msg.fields}
+    missing = [n for n in PRESSURE_FIELDS if n not in offsets]
+    require(not missing, f'{topic}: pressure map lacks fields {missing} (docs/streams.md)')
+    require(all(offsets[n][1] == 8 for n in PRESSURE_FIELDS), f'{topic}: pressure map fields must be float64')
+    data = np.asarray(msg.data, np.uint8).tobytes()
+    count = msg.width * msg.height
+    dtype = np.dtype({'names': list(PRESSURE_FIELDS), 'formats': ['<f8'] * len(PRESSURE_FIELDS),
+                      'offsets': [offsets[n][0] for n in PRESSURE_FIELDS], 'itemsize': msg.point_step})
+    cells = np.frombuffer(data, dtype, count=count)
+    return {name: cells[name].astype(float) for name in PRESSURE_FIELDS}
+
+
+def _poses(path, topic: str) -> list:
+    return [(_stamp_ns(msg), _pose_mm(msg)) for _, msg in open_bag(path).decoded_messages([topic])]
 
 
 def _stamp_ns(msg) -> int:
