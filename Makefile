@@ -30,7 +30,7 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -rs tests
 
-BENCHES := bench/closed_form.py bench/contact.py bench/wear.py bench/graph.py bench/replay.py
+BENCHES := bench/closed_form.py bench/contact.py bench/wear.py bench/graph.py bench/replay.py bench/sweep.py
 
 bench: $(STAMP)
 	for b in $(BENCHES); do $(BIN)/python $$b || exit 1; done

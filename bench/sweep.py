@@ -9,6 +9,8 @@ shared with other work gives less than a quiet one).
 """
 import argparse
 import json
+import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -23,17 +25,21 @@ VARY = [f'pose_offset_{axis}_{unit}=-1,1' for unit in ('mm', 'deg') for axis in 
        ['modulus_mpa=1.0,2.0', 'mode=non-progressive']
 
 
-def study(out: Path, jobs: int, grid: int, steps: int) -> float:
+def study(out: Path, jobs: int, grid: int, steps: int) -> tuple[float, float]:
+    """(wall s, CPU s of the command and every process it started)."""
     command = [str(Path(sys.executable).parent / 'knee-sim'), 'sweep', str(REPO / 'bags' / 'force5_patellofemoral'),
                '--set', f'grid_per_compartment={grid}', '--set', f'steps={steps}', '--jobs', str(jobs),
                '--out', str(out)]
     for item in VARY:
         command += ['--vary', item]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(command, stdout=subprocess.DEVNULL)
     if done.returncode not in (0, 1):   # 1: some run failed (reported; the others are in the table)
         raise SystemExit(f'sweep --jobs {jobs} ended with {done.returncode}')
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> None:
@@ -43,17 +49,19 @@ def main() -> None:
     parser.add_argument('--out', help='keep the --jobs 2 sweep here (its table, for the note)')
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        serial = study(Path(tmp) / 'jobs1', 1, args.grid, args.steps)
-        parallel = study(Path(tmp) / 'jobs2', 2, args.grid, args.steps)
+        serial, serial_cpu = study(Path(tmp) / 'jobs1', 1, args.grid, args.steps)
+        parallel, parallel_cpu = study(Path(tmp) / 'jobs2', 2, args.grid, args.steps)
         record = json.loads((Path(tmp) / 'jobs2' / 'sweep.json').read_text())
         runs, failed = len(record['runs']), sorted(record['failed'])
         print((Path(tmp) / 'jobs2' / 'sweep_table.md').read_text())
         if args.out:
             shutil.copytree(Path(tmp) / 'jobs2', args.out, dirs_exist_ok=True)
     print(f'failed runs (reported by the sweep): {failed or "none"}')
-    print(f'{runs} runs: --jobs 1 {serial:.1f} s, --jobs 2 {parallel:.1f} s, speed-up {serial / parallel:.2f}')
+    print(f'{runs} runs: --jobs 1 {serial:.1f} s, --jobs 2 {parallel:.1f} s, speed-up {serial / parallel:.2f}; '
+          f'CPU {serial_cpu:.1f} s and {parallel_cpu:.1f} s (equal work: a shortfall is other load on the cores)')
     emit({'runs': runs, 'failed': failed, 'grid_per_compartment': args.grid, 'steps': args.steps, 'jobs1_s': round(serial, 2),
-          'jobs2_s': round(parallel, 2), 'speedup': round(serial / parallel, 3)})
+          'jobs2_s': round(parallel, 2), 'speedup': round(serial / parallel, 3), 'jobs1_cpu_s': round(serial_cpu, 2),
+          'jobs2_cpu_s': round(parallel_cpu, 2), 'load_average_1min': round(os.getloadavg()[0], 2)})
 
 
 if __name__ == '__main__':
