@@ -88,16 +88,16 @@ def _base(config) -> dict:
 def _record(out, bag_path, base: dict, runs, args) -> None:
     """sweep.json: what the folder's runs are runs of; a folder of another study is refused."""
     path = out / 'sweep.json'
-    plan = {'bag': str(bag_path), 'base': base, 'grid': args.grid, 'vary': args.vary,
-            'runs': [{'name': r.name, 'parameter': r.parameter, 'value': r.value,
-                      'changes': [list(c) for c in r.changes]} for r in runs]}
+    record = {'bag': str(bag_path), 'base': base, 'grid': args.grid, 'vary': args.vary,
+              'runs': [{'name': r.name, 'parameter': r.parameter, 'value': r.value,
+                        'changes': [list(c) for c in r.changes]} for r in runs]}
     if path.exists():
         before = json.loads(path.read_text())
         if before.get('base') != base or before.get('bag') != str(bag_path):
             raise InputError(f'{path}: holds a sweep of another bag or nominal parameters; choose another --out')
-        plan = {**before, **plan}
+        record = {**before, **record}
     out.mkdir(parents=True, exist_ok=True)
-    _write(path, plan)
+    _write(path, record)
 
 
 def _update(out, values: dict) -> None:
