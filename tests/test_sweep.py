@@ -2,7 +2,6 @@
 line on loopback, a worker killed mid-sweep, a sweep stopped by SIGINT and resumed. Tiny runs
 (8x8 elements per compartment, one step) keep it quick; each run is the simulate pipeline."""
 import json
-import os
 import signal
 import socket
 import subprocess

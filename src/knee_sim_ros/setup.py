@@ -27,6 +27,7 @@ setup(
             'replay_node = knee_sim_ros.nodes.replay_node:main',
             'contact_node = knee_sim_ros.nodes.contact_node:main',
             'wear_node = knee_sim_ros.nodes.wear_node:main',
+            'live_bridge = knee_sim_ros.live.bridge:main',
         ],
     },
 )

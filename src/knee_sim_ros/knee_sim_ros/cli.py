@@ -21,6 +21,7 @@ SUBCOMMANDS = {
     'compare': ('knee_sim_ros.commands.compare', 'score a run\'s contact against a measured bag'),
     'report': ('knee_sim_ros.commands.report', 'one self-contained HTML page of a run, sweep or comparison'),
     'sweep': ('knee_sim_ros.commands.sweep', 'sensitivity study: many simulate runs on dask workers'),
+    'live': ('knee_sim_ros.commands.live', 'serve a running graph\'s topics to Foxglove (WebSocket)'),
 }
 
 

@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, PointCloud2
 
-from knee_wear_core.run import pipeline
+from knee_wear_core.run import checkpoint, pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.bagio.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
 
@@ -41,11 +41,19 @@ class ContactNode(Node):
     def __init__(self, pool=None, **kwargs):
         """pool: in-process use, a ContactPool of contact_workers workers the caller owns."""
         super().__init__('contact_node', **kwargs)
-        self.config = declare_pipeline(self)
+        self.config = declare_pipeline(self, own=[
+            ('first_cycle', 0, 'cycles before this one are framed and not solved (a resumed run: the wear '
+             'state holds their steps)', 0, 100000),
+            ('state_dir', '', 'directory to keep each cycle\'s solved free DOFs in, where the next cycle '
+             'begins its segments (empty: do not keep them)')])
+        self.first_cycle = self.get_parameter('first_cycle').value
+        self._state_dir = self.get_parameter('state_dir').value
         self._own_pool = pool is None
         # contact in worker processes, not under our GIL; they start up while this joint is built
         self._pool = pipeline.contact_pool(self.config) if pool is None else pool
         self.joint = pipeline.build_joint(self.config)
+        if self.first_cycle and self._state_dir:  # resumed: the cycle before began the segments
+            self.joint.last_free_dofs = checkpoint.load_free_dofs(self._state_dir, self.first_cycle - 1)
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
         self.frames_out = 0
         self.received = {}                 # topic -> stream samples received
@@ -62,10 +70,13 @@ class ContactNode(Node):
         self._deferred = None              # (analysis, contact) whose resultants are not out yet
         self._between_cycles = False       # a cycle is solved and the next not yet begun (between_cycles)
         self._stop = False
+        self.failure = None                # why the contact thread stopped (knee-sim run stops on it)
         self._make_publishers()
         self.experiment = ExperimentListener(self, self._start_framing)
-        if self.config.pose_source == 'fluoroscopy':
-            self.create_subscription(TransformStamped, self.config.preset.pose_topic, self._on_pose, STREAM_QOS)
+        for topic, stream in pipeline.pose_streams(self.config).items():  # every pair's pose stream
+            self.create_subscription(TransformStamped, topic,
+                                     lambda msg, topic=topic, stream=stream: self._on_pose(msg, topic, stream),
+                                     STREAM_QOS)
         self._joint_state = JointStateReader()
         self._actuator_samples = []        # raw, not yet read (_read_actuators)
         self.create_subscription(JointState, pipeline.ACTUATOR_TOPIC, self._on_actuators, STREAM_QOS, raw=True)
@@ -101,10 +112,10 @@ class ContactNode(Node):
     def _count(self, topic: str) -> None:
         self.received[topic] = self.received.get(topic, 0) + 1
 
-    def _on_pose(self, msg: TransformStamped) -> None:
-        self._count(self.config.preset.pose_topic)
+    def _on_pose(self, msg: TransformStamped, topic: str, stream: str) -> None:
+        self._count(topic)
         tr, q = msg.transform.translation, msg.transform.rotation
-        self._feed('pose', stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
+        self._feed(stream, stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
                    pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
 
     def _on_actuators(self, data: bytes) -> None:
@@ -143,12 +154,13 @@ class ContactNode(Node):
             self._pending.append((kind, t_ns, value))
             return
         try:
-            cycles = self._framer.add_pose(t_ns, value) if kind == 'pose' else self._framer.add_actuators(t_ns, value)
+            cycles = self._framer.add_actuators(t_ns, value) if kind == 'actuators' else \
+                self._framer.add_pose(t_ns, value, kind)
         except InputError as error:
             self.get_logger().error(f'stream sample at {t_ns} ns refused: {error}')
             return
         for cycle in cycles:
-            if cycle.index < self.config.step_count:
+            if self.first_cycle <= cycle.index < self.config.step_count:
                 self.idle.clear()
                 self.cycles_framed += 1
                 self._cycles.put(cycle)
@@ -185,10 +197,12 @@ class ContactNode(Node):
                 self._analyse(analysis)
             except InputError as error:
                 self.get_logger().error(f'cycle {analysis.index}: {error}')
-            except Exception:  # SIGINT shuts the context down before stop() can end this thread
+            except Exception as error:  # SIGINT shuts the context down before stop() can end this thread
                 if self._stop or not self.context.ok():
                     return
-                raise
+                self.failure = f'cycle {analysis.index} not solved: {error}'  # the cycles after it wait on it
+                self.get_logger().error(self.failure)
+                return
 
     def _wait_for_damage(self, step: int) -> bool:
         """Progressive: cycle c runs on the geometry worn by c steps (none for c = 0)."""
@@ -214,6 +228,8 @@ class ContactNode(Node):
                                    f'{", ".join(s.name for s in self.joint.surfaces)}')
         self._publish_deferred()
         contact = finish()
+        if self._state_dir:
+            checkpoint.save_free_dofs(self._state_dir, analysis.index, self.joint.last_free_dofs)
         self._between_cycles = True
         self._published[analysis.index] = (analysis, contact)
         self._published.pop(analysis.index - 2, None)

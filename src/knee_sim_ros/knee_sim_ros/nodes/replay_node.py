@@ -23,7 +23,7 @@ from std_srvs.srv import Trigger
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.errors import InputError
 
-from ..parameters.declared import declare, value
+from ..parameters.declared import declare, refuse_undeclared, value
 from .playback import PlaybackClock, check_rate, parse_remaps
 from ..messages.qos import adapted_qos, load_overrides
 from ..messages.ros_types import message_class
@@ -43,6 +43,7 @@ class ReplayNode(Node):
         super().__init__('replay_node', **kwargs)
         try:
             self._declare()
+            refuse_undeclared(self)
             self.bag = bag if bag is not None else open_bag(_required(value(self, 'bag'), 'bag'))
         except InputError:
             self.destroy_node()  # refused: nothing left behind in the context
@@ -50,6 +51,7 @@ class ReplayNode(Node):
         self.stats = []  # (publish wall ns - scheduled wall ns) per message
         self.published = {}  # topic -> messages published so far
         self.backpressure = None  # in-process use: a callable, False while the consumer is too far behind
+        self.tap = None  # in-process use: also given each published message, tap(topic, bytes, wall time ns)
         self.finished = threading.Event()
         self._lock = threading.Condition()
         self._stop = False
@@ -164,7 +166,10 @@ class ReplayNode(Node):
             if self._stop or not self.context.ok():
                 return False
             raise
-        self.stats.append(time.time_ns() - target_ns)
+        now = time.time_ns()
+        self.stats.append(now - target_ns)
+        if self.tap is not None:
+            self.tap(message.channel.topic, message.data, now)
         self.published[message.channel.topic] = self.published.get(message.channel.topic, 0) + 1
         return True
 

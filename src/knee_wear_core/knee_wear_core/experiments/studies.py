@@ -12,15 +12,15 @@ mode with axial translation and varus-valgus free and a 70/30 medial/lateral spl
 pf_static_split(): seed 000's static contact test (Table 1) on the parametric joint: the unworn
 patella in load mode at one flexion (femur against patella) under the test's total force, per facet.
 """
-from dataclasses import replace
 
 import numpy as np
 
 from ..contact.pair import ContactPair
-from ..contact.elements import grid_elements, surface_thickness
+from ..contact.elements import grid_elements, surface_thickness, triangle_elements
 from .designs import PatellofemoralDesign, dm_femur, dm_insert, patella_pose, pf_patella, pf_trochlea
 from ..joint.model import Joint, WearSurface, two_layer_joint
 from ..contact.pressure import Material
+from ..errors import require
 from ..geometry.transforms import invert
 
 PF_MATERIAL = Material(1.5, 0.45)
@@ -33,42 +33,33 @@ PF_STATIC_FLEXION_DEG = 30.0
 PF_STATIC_FORCE_N = 423.0   # seed 000 Table 1: 182 + 241 N measured
 
 
-def pf_joint(design: PatellofemoralDesign = PatellofemoralDesign(), per_compartment: int = 50,
-             wear_factor: float | None = None, material: Material = PF_MATERIAL, engine: str = 'embree',
-             modulus_mpa: float | None = None, thickness_scale: float = 1.0) -> Joint:
-    """Patella (primary) and trochlea, each with a per_compartment^2 grid per compartment.
+def elements_of(surface, thickness_mm, per_compartment: int, kind: str = 'grid'):
+    """A per_compartment^2 grid per compartment, or (kind 'triangle') one element per mesh triangle."""
+    if kind == 'triangle':
+        return triangle_elements(surface, thickness_mm)
+    require(kind == 'grid', f'elements: {kind!r} is not one of [\'grid\', \'triangle\']')
+    return grid_elements(surface, thickness_mm, per_compartment)
 
-    wear_factor, modulus_mpa, thickness_scale: a sensitivity study's changes (None, 1: the study's)."""
+
+def pf_joint(design: PatellofemoralDesign = PatellofemoralDesign(), per_compartment: int = 50,
+             wear_factor: float = PF_WEAR_FACTOR, material: Material = PF_MATERIAL, engine: str = 'embree',
+             elements: str = 'grid') -> Joint:
+    """Patella (primary) and trochlea, each with a per_compartment^2 grid per compartment."""
     patella, trochlea = pf_patella(design), pf_trochlea(design)
-    wear_factor, material = _varied(wear_factor, PF_WEAR_FACTOR, material, modulus_mpa)
-    elements = [grid_elements(s, _scaled(surface_thickness(s, 'closest'), thickness_scale), per_compartment)
-                for s in (patella, trochlea)]
+    kind = elements
+    elements = [elements_of(s, surface_thickness(s, 'closest'), per_compartment, kind) for s in (patella, trochlea)]
     return two_layer_joint(patella, elements[0], wear_factor, trochlea, elements[1], wear_factor, material,
                            'linear', engine, free=('si',))
 
 
 def dm_joint(per_compartment: int = 50, wear_factor: float | None = None, material: Material = DM_MATERIAL,
              thickness_mm: float = DM_THICKNESS_MM, medial_fraction: float = DM_MEDIAL_FRACTION,
-             engine: str = 'embree', creeps: bool = True, modulus_mpa: float | None = None,
-             thickness_scale: float = 1.0) -> Joint:
+             engine: str = 'embree', creeps: bool = True, elements: str = 'grid') -> Joint:
     """DM insert (wears and creeps) against the rigid DM femoral component."""
     insert, femur = dm_insert(), dm_femur()
-    wear_factor, material = _varied(wear_factor, DM_WEAR_FACTOR, material, modulus_mpa)
-    pair = ContactPair(insert, grid_elements(insert, _scaled(thickness_mm, thickness_scale), per_compartment), femur,
-                       material, 'linear', engine=engine)
+    pair = ContactPair(insert, elements_of(insert, thickness_mm, per_compartment, elements), femur, material, 'linear',
+                       engine=engine)
     return Joint(WearSurface(pair, wear_factor, creeps=creeps), free=('si', 'vv'), medial_fraction=medial_fraction)
-
-
-def _varied(wear_factor, study_wear_factor, material: Material, modulus_mpa) -> tuple[float, Material]:
-    """The wear factor and material of a study with a sensitivity run's changes (None: unchanged)."""
-    if modulus_mpa is not None:
-        material = replace(material, modulus_mpa=float(modulus_mpa))
-    return (study_wear_factor if wear_factor is None else float(wear_factor)), material
-
-
-def _scaled(thickness_mm, scale: float):
-    """Thickness times the scale; the very same value at 1, so unscaled studies stay bit-identical."""
-    return thickness_mm if scale == 1.0 else thickness_mm * scale
 
 
 def pf_static_split(design, per_compartment, flexion_deg=PF_STATIC_FLEXION_DEG, force_n=PF_STATIC_FORCE_N) -> dict:

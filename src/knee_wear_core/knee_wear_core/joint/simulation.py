@@ -22,6 +22,7 @@ from ..wear.crossing import crossing
 from ..wear.cycle import Cycle
 from ..errors import InputError, require
 from .model import Joint, SurfaceFrames, WearSurface
+from .schedule import DEFAULT_FIRST_STEP_CYCLES, step_cycles
 from ..wear.sliding_velocity import frame_durations_s, sliding_velocity
 from ..wear.archard import MM_PER_M, check_pressures, check_wear_factor
 
@@ -56,6 +57,8 @@ def accumulate_surface(surface: WearSurface, frames: SurfaceFrames, velocity_mm_
     check_wear_factor(surface.wear_factor, surface.name)
     durations = frame_durations_s(frames.times_s, frames.period_s)
     loaded = pressure > 0
+    if velocity_mm_s is None:
+        velocity_mm_s = frames.sliding_velocity_mm_s
     if velocity_mm_s is None:
         velocity_mm_s = sliding_velocity(frames.times_s, frames.poses, frames.target_points_mm,
                                          surface.elements.normals, frames.period_s, where=loaded)
@@ -207,8 +210,11 @@ class Simulation:
 
 
 def simulate(joint: Joint, activities, cycles: float, steps: int = 1, fractions=None,
-             keep_frames: bool = False, state: WearState | None = None) -> Simulation:
-    """Run `steps` steps of cycles/steps cycles each; steps=1 is the non-progressive simulation.
+             keep_frames: bool = False, state: WearState | None = None, schedule: str = 'equal',
+             first_step_cycles: float = DEFAULT_FIRST_STEP_CYCLES) -> Simulation:
+    """Run `steps` steps splitting the cycles by `schedule` (knee_wear_core.joint.schedule; equal by
+    default here, seed 000's definition; the pipeline's default is its own); steps=1 is the
+    non-progressive simulation.
 
     activities: one Cycle or a list of them, mixed by `fractions` of the cycles (default: equal).
     """
@@ -217,14 +223,15 @@ def simulate(joint: Joint, activities, cycles: float, steps: int = 1, fractions=
     require(np.isfinite(cycles) and cycles >= 1, f'number of cycles N must be >= 1, got {cycles}')
     require(int(steps) == steps and steps >= 1, f'number of steps S must be an integer >= 1, got {steps}')
     fractions = np.full(len(activities), 1 / len(activities)) if fractions is None else fractions
+    per_step = step_cycles(cycles, steps, schedule, first_step_cycles)
     state = state or initial_state(joint)
     sim = Simulation([state])
-    for _ in range(int(steps)):
+    for step_cycles_n in per_step:
         joint.set_damage({name: (s.wear_depth_mm, s.creep_mm) for name, s in state.surfaces.items()})
         runs = [joint.run_cycle(cycle) for cycle in activities]
         parts = [accumulate_cycle(joint.surfaces, frames, cycle.name) for frames, cycle in zip(runs, activities)]
         damage = parts[0] if len(parts) == 1 else mix(parts, fractions)
-        state = apply_step(state, damage, cycles / steps)
+        state = apply_step(state, damage, step_cycles_n)
         sim.states.append(state)
         sim.damages.append(damage)
         if keep_frames:
