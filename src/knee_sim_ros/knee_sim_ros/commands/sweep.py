@@ -14,6 +14,8 @@ from knee_wear_core.errors import InputError
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('bag', metavar='BAG', nargs='?', help='bag directory or .mcap (default: the DM fluoroscopy gait)')
     parser.add_argument('--params', metavar='FILE', help='ROS 2 parameter file of the nominal run')
+    parser.add_argument('--experiment', metavar='FILE', help='experiment file of the nominal run (docs/experiments.md; '
+                        'default: the one the bag names, else the shipped one of parameter geometry)')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                         help='change one parameter of the nominal run (repeatable)')
     parser.add_argument('--vary', action='append', default=[], metavar='NAME=LIST', required=True,
