@@ -12,7 +12,6 @@ mode with axial translation and varus-valgus free and a 70/30 medial/lateral spl
 pf_static_split(): seed 000's static contact test (Table 1) on the parametric joint: the unworn
 patella in load mode at one flexion (femur against patella) under the test's total force, per facet.
 """
-
 import numpy as np
 
 from ..contact.pair import ContactPair
@@ -52,7 +51,7 @@ def pf_joint(design: PatellofemoralDesign = PatellofemoralDesign(), per_compartm
                            'linear', engine, free=('si',))
 
 
-def dm_joint(per_compartment: int = 50, wear_factor: float | None = None, material: Material = DM_MATERIAL,
+def dm_joint(per_compartment: int = 50, wear_factor: float = DM_WEAR_FACTOR, material: Material = DM_MATERIAL,
              thickness_mm: float = DM_THICKNESS_MM, medial_fraction: float = DM_MEDIAL_FRACTION,
              engine: str = 'embree', creeps: bool = True, elements: str = 'grid') -> Joint:
     """DM insert (wears and creeps) against the rigid DM femoral component."""

@@ -104,7 +104,7 @@ class ContactPool:
         self._connections[index].close()
         self._start_worker(index, multiprocessing.get_context(start_method()))
         if self._recipe is not None:
-            self._connections[index].send(('warm', self._recipe))
+            _send(self._connections[index], ('warm', self._recipe))  # one dead at once is found as the others are
 
     def _replace_dead(self) -> None:
         for index, process in enumerate(self._processes):
