@@ -28,9 +28,9 @@ run: $(STAMP)
 	$(BIN)/knee-sim run --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q -rs tests
 
-BENCHES := bench/closed_form.py bench/contact.py bench/wear.py bench/graph.py bench/replay.py
+BENCHES := bench/closed_form.py bench/contact.py bench/wear.py bench/graph.py bench/replay.py bench/sweep.py
 
 bench: $(STAMP)
 	for b in $(BENCHES); do $(BIN)/python $$b || exit 1; done

@@ -11,9 +11,10 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / 'src'
 LAYERS = {
     # a subpackage may import its own modules and those of lower layers only
-    # opensim (.osim/.mot kinematics) sits on geometry and under bagio, whose importers read OpenSim motions
+    # opensim (.osim/.mot kinematics) sits on geometry and under bagio, whose importers read OpenSim motions;
+    # studies (sweeps, comparisons, reports) run whole runs
     'knee_wear_core': [['errors'], ['geometry'], ['opensim'], ['bagio', 'contact'], ['wear'], ['joint'],
-                       ['experiments'], ['run']],
+                       ['experiments'], ['run'], ['studies']],
     # live (the Foxglove server and bridge) serves what the nodes publish; the bridge is a node of its own
     'knee_sim_ros': [['allocator'], ['parameters'], ['messages'], ['nodes'], ['live'], ['commands'], ['cli']],
 }

@@ -91,6 +91,9 @@ def _simulate(args, stops) -> int:
             return outcome.report('simulate', job.out, summary, why, stops.signum, outcome.keep(job.out, summary))
         curves = steps.cycle_summaries[-1] if steps.cycle_summaries else None
         written = write_outputs(job.out, job.joint, steps.state, summary, curves, pool)
+        from knee_wear_core.studies.execute import PARAMETERS, parameters_json
+        (job.out / PARAMETERS).write_bytes(parameters_json(job.bag.path, job.config))
+        written.append(job.out / PARAMETERS)
     for path in written:
         print(path)
     return outcome.report('simulate', job.out, summary, why, stops.signum, written)

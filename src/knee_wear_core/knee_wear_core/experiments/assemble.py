@@ -33,13 +33,15 @@ def surface_of(spec: SurfaceSpec) -> Surface:
 
 
 def thickness_of(spec: SurfaceSpec, surface: Surface):
-    """Per-triangle (or uniform) layer thickness, mm."""
+    """Per-triangle (or uniform) layer thickness, mm, times the layer's scale."""
     t = spec.layer.thickness
     if t.kind == 'uniform':
-        return t.uniform_mm
-    if t.kind == 'file':
-        return load_thickness_file(t.path, len(surface.mesh.faces), MESH_UNITS_TO_MM[t.units], f'surface {spec.name}')
-    return surface_thickness(surface, t.method)
+        found = t.uniform_mm
+    elif t.kind == 'file':
+        found = load_thickness_file(t.path, len(surface.mesh.faces), MESH_UNITS_TO_MM[t.units], f'surface {spec.name}')
+    else:
+        found = surface_thickness(surface, t.method)
+    return found if t.scale == 1.0 else found * t.scale
 
 
 def elements_of(spec: SurfaceSpec, surface: Surface, grid: int | None = None):

@@ -36,6 +36,7 @@ class Thickness:
     path: Path | None = None         # the per-triangle file, or the bone mesh
     units: str = 'mm'                # of the file's values, or of the bone mesh
     method: str = 'closest'          # bone: closest point or along the inward normal
+    scale: float = 1.0               # a factor on the thickness so found (sensitivity studies)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ PipelineConfig names the file (parameter `experiment`) or a shipped one by its s
 pipeline has always used for its one pair (pose topic, whether the stream is inverted, the frame
 ids of the solved pose, cycles, actuator defaults), plus the further pairs' streams.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..experiments.generate import shipped_experiment
@@ -69,3 +69,24 @@ def pair_streams(spec: Experiment) -> list[PairStream]:
                              'channels pose the primary pair only)')
         out.append(PairStream(pair.name, pair.pose.topic, pair.pose.gives == 'casting_in_target'))
     return out
+
+
+def with_study_settings(spec: Experiment, modulus_mpa: float | None = None, thickness_scale: float = 1.0,
+                        wear_factor: float | None = None) -> Experiment:
+    """The experiment with every deformable layer's modulus and thickness, and every wearing
+    surface's k, changed as a sensitivity study asks (seed 000 varies E, seed 002 stiffness and
+    thickness); None and 1 leave the file's values, so the joint is the file's bit for bit."""
+    if modulus_mpa is None and thickness_scale == 1.0 and wear_factor is None:
+        return spec
+    surfaces = {name: _study_surface(s, modulus_mpa, thickness_scale, wear_factor) for name, s in spec.surfaces.items()}
+    return replace(spec, surfaces=surfaces)
+
+
+def _study_surface(surface, modulus_mpa, thickness_scale, wear_factor):
+    layer, wear = surface.layer, surface.wear
+    if layer is not None:
+        thickness = replace(layer.thickness, scale=layer.thickness.scale * thickness_scale)
+        layer = replace(layer, modulus_mpa=modulus_mpa or layer.modulus_mpa, thickness=thickness)
+    if wear is not None and wear_factor is not None:
+        wear = replace(wear, wear_factor=wear_factor)
+    return replace(surface, layer=layer, wear=wear)
