@@ -47,5 +47,6 @@ rosbag2_bagfile_information:
     "fluoroscopy_rate_hz": "86.881"
     "control": "measured in vivo kinematics"
     "units": "{\"axial_force\": \"N\", \"translation\": \"m\", \"rotation\": \"quaternion\"}"
+    "resolution": "{\"axial_force\": 0.001, \"translation\": 1e-07}"
     "sources": "[\"data/dm_tka/fluoroscopic_gait_6dof.csv: DM single-plane fluoroscopy, one gait cycle (Grand Challenge, Fregly et al. 2012; opensim-jam-org/jam-resources 73306a0, Apache-2.0)\", \"data/dm_tka/DM_ngait_og1_grf.sto + DM_ngait_og1_external_loads.xml: DM overground ground reaction forces, FP1 = right foot (calcn_r)\"]"
   ros_distro: jazzy

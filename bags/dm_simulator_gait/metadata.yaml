@@ -42,5 +42,6 @@ rosbag2_bagfile_information:
     "control": "{\"flexion\": \"displacement\", \"ap_translation\": \"displacement\", \"ie_rotation\": \"displacement\", \"axial_force\": \"force\"}"
     "joint_coordinates": "Grood-Suntay of the DM femoral component in the insert frame: R = Ry(ie_rotation) Rx(aa_rotation) Rz(-flexion), ap_translation along x (anterior); aa, si, ml free (docs/streams.md)"
     "units": "{\"flexion\": \"rad\", \"ap_translation\": \"m\", \"ie_rotation\": \"rad\", \"axial_force\": \"N\", \"translation\": \"m\", \"rotation\": \"quaternion\"}"
+    "resolution": "{\"flexion\": 1e-06, \"ap_translation\": 1e-07, \"ie_rotation\": 1e-06, \"axial_force\": 0.001}"
     "sources": "[\"data/dm_tka/fluoroscopic_gait_6dof.csv: DM single-plane fluoroscopy, one gait cycle (Grand Challenge, Fregly et al. 2012; opensim-jam-org/jam-resources 73306a0, Apache-2.0)\", \"data/dm_tka/DM_ngait_og1_grf.sto + DM_ngait_og1_external_loads.xml: DM overground ground reaction forces, FP1 = right foot (calcn_r)\"]"
   ros_distro: jazzy

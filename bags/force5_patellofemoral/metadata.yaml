@@ -47,5 +47,6 @@ rosbag2_bagfile_information:
     "dropped_artefact_frames_s": "[1.2706]"
     "patella_pose": "derived, not measured: the preset patella on its trochlear arc (geometry.patella_pose) rotated by the recorded flexion channel at the same stamps (femur on the flexion actuator against the patella on the axial actuator), zero gap; the axial force sets the contact"
     "units": "{\"flexion\": \"rad\", \"axial_force\": \"N\", \"translation\": \"m\", \"rotation\": \"quaternion\"}"
+    "resolution": "{\"flexion\": 1e-06, \"axial_force\": 0.001}"
     "sources": "[\"data/profiles/jam_walking_model_tf_pf_contact.csv: OpenSim-JAM walking model output, knee_flex_r and patellar contact force magnitude (opensim-jam-org/jam-resources 73306a0, Apache-2.0)\"]"
   ros_distro: jazzy

@@ -1,7 +1,8 @@
 """Data and profiles behind the shipped experiments (experiments.py): readers, loads, messages.
 
-Everything is deterministic (fixed nominal start time, seeded variation, no wall clock), so the
-bags regenerate byte for byte. Numbers derived from the data (gait period, stance fraction) are
+Everything is deterministic (fixed nominal start time, seeded variation, no wall clock), and what
+is written does not depend on the machine's numerics (recording.py), so the bags regenerate byte
+for byte anywhere. Numbers derived from the data (gait period, stance fraction) are
 recorded in each bag's metadata; docs/streams.md explains the choices.
 """
 import xml.etree.ElementTree as ElementTree
@@ -15,7 +16,8 @@ from .bagio import BagWriter
 from .bagio.contract import FRAMES
 from .errors import require
 from .geometry import data_file
-from .transforms import matrix_to_quaternion, pose_matrix
+from .recording import quantise, quaternion_xyz
+from .transforms import pose_matrix
 
 START_NS = 1_704_067_200 * 1_000_000_000
 """2024-01-01T00:00:00Z: a fixed nominal recording time (not the date of any experiment)."""
@@ -152,14 +154,21 @@ def joint_state(time_ns: int, names, positions, efforts) -> dict:
             'position': [float(v) for v in positions], 'velocity': [], 'effort': [float(v) for v in efforts]}
 
 
-def transform(time_ns: int, topic: str, pose_m: np.ndarray) -> dict:
-    """TransformStamped of a 4x4 pose (metres), frames as the contract names them."""
-    x, y, z, w = matrix_to_quaternion(pose_m[:3, :3])
-    tx, ty, tz = pose_m[:3, 3]
+def transform(time_ns: int, topic: str, translation_m, quaternion_xyzw) -> dict:
+    """TransformStamped of a translation (metres) and a unit quaternion, frames as the contract names them."""
+    tx, ty, tz = map(float, translation_m)
+    x, y, z, w = map(float, quaternion_xyzw)
     parent, child = FRAMES[topic]
     return {'header': {'stamp': stamp(time_ns), 'frame_id': parent}, 'child_frame_id': child,
             'transform': {'translation': {'x': tx, 'y': ty, 'z': tz},
                           'rotation': {'x': x, 'y': y, 'z': z, 'w': w}}}
+
+
+def dm_recorded_pose(table: dict, index: int) -> tuple:
+    """(translation m, quaternion) of one DM row as recorded: 0.1 um, and the quaternion of the table's
+    own angles by fixed arithmetic (recording.py), so no SIMD or BLAS kernel enters the bytes."""
+    translation = quantise([table[f'{a}trans_mm'][index] / 1000.0 for a in 'xyz'], 'm')
+    return translation, quaternion_xyz(*(table[f'{a}rot_rad'][index] for a in 'xyz'))
 
 
 def dm_pose_mm(table: dict, index: int) -> np.ndarray:

@@ -17,10 +17,11 @@ from .bagio.contract import ACTUATORS, FLUOROSCOPY, JOINT_STATE, PATELLA, TRANSF
 from .errors import require
 from .experiment_data import (ARTEFACT_FORCE_N, BODY_WEIGHT_KG, CYCLES, FORCE5_RATE_HZ, PATELLA_RATE_HZ,
                               SEED, SIMULATOR_RATE_HZ, START_NS, axial_force_n, dm_fluoroscopy,
-                              dm_gait_load, dm_pose_m, dm_pose_mm, joint_state, machine_feedback, periodic_profile,
-                              read_csv, sample_times_ns, transform, write_bag)
-from .geometry import PatellofemoralDesign, data_file, patella_pose
+                              dm_gait_load, dm_pose_mm, dm_recorded_pose, joint_state, machine_feedback,
+                              periodic_profile, read_csv, sample_times_ns, transform, write_bag)
+from .geometry import PatellofemoralDesign, data_file
 from .joint_coordinates import joint_coordinates_from_pose
+from .recording import RESOLUTION, quantise, quaternion_xyz, rotate
 
 CYCLES_REPRESENTED_TKA = 1_000_000
 """About one year of walking (seed 004)."""
@@ -47,21 +48,38 @@ def _dm_common(load) -> dict:
                            '0.25..3.0 body weight; 0.25 body weight in swing (seed 004)'}
 
 
+def _recorded(signals: dict, units: dict) -> tuple[dict, dict]:
+    """Each channel as its logger writes it (recording.quantise), and the resolution for the metadata."""
+    return ({name: quantise(values, units[name]) for name, values in signals.items()},
+            {name: RESOLUTION[units[name]] for name in signals})
+
+
+def _fluoro_rows() -> np.ndarray:
+    """DM table row of each fluoroscopy frame: 0..99 % each cycle, the 100 % row closing the last."""
+    rows = np.arange(CYCLES * FRAMES_PER_CYCLE + 1) % FRAMES_PER_CYCLE
+    rows[-1] = FRAMES_PER_CYCLE
+    return rows
+
+
+def dm_fluoro_signals() -> dict:
+    """The actuator channel of dm_fluoro_gait before the logger rounds it: the axial force at each frame."""
+    return {'axial_force': axial_force_n(dm_gait_load(), _fluoro_rows() / FRAMES_PER_CYCLE)}
+
+
 def dm_fluoro_gait(path) -> Path:
     table, load = dm_fluoroscopy(), dm_gait_load()
     require(np.array_equal(table['percent_gait'], np.arange(101.0)), 'fluoroscopic_gait_6dof.csv: expected 0..100 %')
     frame_ns = int(round(load.period_s * 1e9 / FRAMES_PER_CYCLE))
+    recorded, resolution = _recorded(dm_fluoro_signals(), DM_UNITS)
     stream = []
-    for k in range(CYCLES * FRAMES_PER_CYCLE + 1):
+    for k, row in enumerate(_fluoro_rows()):
         time_ns = START_NS + k * frame_ns
-        row = FRAMES_PER_CYCLE if k == CYCLES * FRAMES_PER_CYCLE else k % FRAMES_PER_CYCLE
-        force = float(axial_force_n(load, row / FRAMES_PER_CYCLE))
-        stream.append((time_ns, ACTUATORS, joint_state(time_ns, ['axial_force'], [], [force])))
-        stream.append((time_ns, FLUOROSCOPY, transform(time_ns, FLUOROSCOPY, dm_pose_m(table, row))))
+        stream.append((time_ns, ACTUATORS, joint_state(time_ns, ['axial_force'], [], [recorded['axial_force'][k]])))
+        stream.append((time_ns, FLUOROSCOPY, transform(time_ns, FLUOROSCOPY, *dm_recorded_pose(table, row))))
     metadata = {**_dm_common(load), 'fluoroscopy_frames_per_cycle': FRAMES_PER_CYCLE,
                 'fluoroscopy_rate_hz': round(1e9 / frame_ns, 3), 'control': 'measured in vivo kinematics',
                 'units': {'axial_force': 'N', 'translation': 'm', 'rotation': 'quaternion'},
-                'sources': DM_SOURCES}
+                'resolution': {**resolution, 'translation': RESOLUTION['m']}, 'sources': DM_SOURCES}
     return write_bag(path, metadata, {FLUOROSCOPY: TRANSFORM_STAMPED, ACTUATORS: JOINT_STATE}, stream)
 
 
@@ -76,16 +94,22 @@ def dm_simulator_channels(table) -> dict:
     return {name: np.array([row[name] for row in rows]) for name in ('flexion', 'ap_translation', 'ie_rotation')}
 
 
-def dm_simulator_gait(path) -> Path:
+def dm_simulator_signals() -> dict:
+    """dm_simulator_gait's channels (SI) before the logger rounds them: nominal profiles plus machine variation."""
     table, load = dm_fluoroscopy(), dm_gait_load()
-    times = sample_times_ns(SIMULATOR_RATE_HZ, load.period_s)
-    cycle_phase = (times - START_NS) / (load.period_s * 1e9)
+    cycle_phase = (sample_times_ns(SIMULATOR_RATE_HZ, load.period_s) - START_NS) / (load.period_s * 1e9)
     table_phase = table['percent_gait'] / 100.0
     nominal = {name: periodic_profile(table_phase, values)(cycle_phase)
                for name, values in dm_simulator_channels(table).items()}
     nominal['axial_force'] = axial_force_n(load, cycle_phase)
     rng = np.random.default_rng(SEED)
-    recorded = {name: machine_feedback(values, cycle_phase, rng) for name, values in nominal.items()}
+    return {name: machine_feedback(values, cycle_phase, rng) for name, values in nominal.items()}
+
+
+def dm_simulator_gait(path) -> Path:
+    load = dm_gait_load()
+    times = sample_times_ns(SIMULATOR_RATE_HZ, load.period_s)
+    recorded, resolution = _recorded(dm_simulator_signals(), DM_UNITS)
     names = list(recorded)
     nan = float('nan')
     stream = [(int(t), ACTUATORS, joint_state(int(t), names, [recorded[n][i] for n in names[:3]] + [nan],
@@ -98,7 +122,7 @@ def dm_simulator_gait(path) -> Path:
                 'joint_coordinates': 'Grood-Suntay of the DM femoral component in the insert frame: '
                                      'R = Ry(ie_rotation) Rx(aa_rotation) Rz(-flexion), ap_translation '
                                      'along x (anterior); aa, si, ml free (docs/streams.md)',
-                'units': DM_UNITS, 'sources': DM_SOURCES}
+                'units': DM_UNITS, 'resolution': resolution, 'sources': DM_SOURCES}
     return write_bag(path, metadata, {ACTUATORS: JOINT_STATE}, stream)
 
 
@@ -121,13 +145,23 @@ def jam_patellofemoral() -> dict:
             'dropped_times_s': [float(t) for t in jam['time_s'][~keep]]}
 
 
+PF_UNITS = {'flexion': 'rad', 'axial_force': 'N', 'translation': 'm', 'rotation': 'quaternion'}
+
+
+def force5_signals() -> dict:
+    """force5_patellofemoral's channels (SI) before the logger rounds them."""
+    jam = jam_patellofemoral()
+    cycle_phase = (sample_times_ns(FORCE5_RATE_HZ, jam['period_s']) - START_NS) / (jam['period_s'] * 1e9)
+    rng = np.random.default_rng(SEED)
+    return {name: machine_feedback(periodic_profile(jam['phase'], jam[column])(cycle_phase), cycle_phase, rng)
+            for name, column in (('flexion', 'flexion_rad'), ('axial_force', 'force_n'))}
+
+
 def force5_patellofemoral(path) -> Path:
     jam = jam_patellofemoral()
     times = sample_times_ns(FORCE5_RATE_HZ, jam['period_s'])
-    cycle_phase = (times - START_NS) / (jam['period_s'] * 1e9)
-    rng = np.random.default_rng(SEED)
-    flexion = machine_feedback(periodic_profile(jam['phase'], jam['flexion_rad'])(cycle_phase), cycle_phase, rng)
-    force = machine_feedback(periodic_profile(jam['phase'], jam['force_n'])(cycle_phase), cycle_phase, rng)
+    recorded, resolution = _recorded(force5_signals(), PF_UNITS)
+    flexion, force = recorded['flexion'], recorded['axial_force']
     stream = [(int(t), ACTUATORS, joint_state(int(t), ['flexion', 'axial_force'], [flexion[i], float('nan')],
                                               [float('nan'), force[i]])) for i, t in enumerate(times)]
     stream += _patella_stream(jam['period_s'], times, flexion)
@@ -143,7 +177,7 @@ def force5_patellofemoral(path) -> Path:
                                 '(geometry.patella_pose) rotated by the recorded flexion channel at the '
                                 'same stamps (femur on the flexion actuator against the patella on the '
                                 'axial actuator), zero gap; the axial force sets the contact',
-                'units': {'flexion': 'rad', 'axial_force': 'N', 'translation': 'm', 'rotation': 'quaternion'},
+                'units': PF_UNITS, 'resolution': resolution,
                 'sources': ['data/profiles/jam_walking_model_tf_pf_contact.csv: OpenSim-JAM walking model '
                             'output, knee_flex_r and patellar contact force magnitude '
                             '(opensim-jam-org/jam-resources 73306a0, Apache-2.0)']}
@@ -151,15 +185,19 @@ def force5_patellofemoral(path) -> Path:
 
 
 def _patella_stream(period_s, flexion_times_ns, flexion_rad) -> list:
-    """Patella in the femur frame at PATELLA_RATE_HZ, rotated by the recorded flexion at the same stamps."""
+    """Patella in the femur frame at PATELLA_RATE_HZ, rotated by the recorded flexion at the same stamps.
+
+    geometry.patella_pose (Rz(-flexion), apex on the trochlear arc) by fixed arithmetic
+    (recording.py): the recorded flexion gives the same pose bits on any machine.
+    """
     times = sample_times_ns(PATELLA_RATE_HZ, period_s)
     every = FORCE5_RATE_HZ // PATELLA_RATE_HZ
     require(np.array_equal(times, flexion_times_ns[::every]), 'patella stamps must be flexion stamps')
-    design, stream = PatellofemoralDesign(), []
+    apex_m = (PatellofemoralDesign().trochlea_radius_mm / 1000.0, 0.0, 0.0)
+    stream = []
     for t, angle in zip(times, flexion_rad[::every]):
-        pose = patella_pose(design, float(angle))
-        pose[:3, 3] /= 1000.0
-        stream.append((int(t), PATELLA, transform(int(t), PATELLA, pose)))
+        rotation = quaternion_xyz(0.0, 0.0, -float(angle))
+        stream.append((int(t), PATELLA, transform(int(t), PATELLA, rotate(rotation, apex_m), rotation)))
     return stream
 
 
