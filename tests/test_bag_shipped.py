@@ -29,8 +29,8 @@ GENERIC_BLAS = {'x86_64': 'Prescott', 'AMD64': 'Prescott', 'aarch64': 'ARMV8', '
 """An OpenBLAS kernel every CPU of the architecture runs: SSE3 without FMA, plain ARMv8."""
 PROBE = """
 import json, sys
+from knee_sim_ros.cli import main  # first, as the knee-sim command starts (it sets OpenBLAS's threads)
 from numpy._core._multiarray_umath import __cpu_features__
-from knee_sim_ros.cli import main
 code = main(['bag', 'make', '--out', sys.argv[1]])
 print(json.dumps({'code': code, 'features': [k for k, on in __cpu_features__.items() if on]}))
 """
