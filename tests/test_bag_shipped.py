@@ -12,11 +12,12 @@ from bag_reference import BAGS, SHIPPED
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.bagio.check import check_experiment
 from knee_wear_core.bagio.contract import ACTUATORS, FLUOROSCOPY, PATELLA
-from knee_wear_core.experiment_data import BODY_WEIGHT_KG, GRAVITY, dm_fluoroscopy, dm_pose_m
-from knee_wear_core.experiments import DM_UNITS, PF_UNITS, dm_fluoro_signals, dm_simulator_signals, force5_signals
-from knee_wear_core.geometry import PatellofemoralDesign, patella_pose
-from knee_wear_core.recording import RESOLUTION, rounding_margin
-from knee_wear_core.transforms import quaternion_to_matrix
+from knee_wear_core.bagio.recording import RESOLUTION, rounding_margin
+from knee_wear_core.experiments.bags import (DM_UNITS, PF_UNITS, dm_fluoro_signals, dm_simulator_signals,
+                                             force5_signals)
+from knee_wear_core.experiments.designs import PatellofemoralDesign, patella_pose
+from knee_wear_core.experiments.sources import BODY_WEIGHT_KG, GRAVITY, dm_fluoroscopy, dm_pose_m
+from knee_wear_core.geometry.transforms import quaternion_to_matrix
 
 BW_N = BODY_WEIGHT_KG * GRAVITY
 
@@ -61,7 +62,9 @@ def native(tmp_path_factory):
 
 
 def _assert_shipped_bytes(out, setting):
-    for name in SHIPPED:
+    made = sorted(p.name for p in out.iterdir() if p.is_dir())
+    assert set(SHIPPED) <= set(made), made
+    for name in made:  # every bag `knee-sim bag make` writes is a shipped one, byte for byte
         shipped = sorted(p.name for p in (BAGS / name).iterdir())
         assert shipped == sorted(p.name for p in (out / name).iterdir()) == sorted(['metadata.yaml', f'{name}_0.mcap'])
         for file_name in shipped:

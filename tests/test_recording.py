@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from knee_wear_core.errors import InputError
-from knee_wear_core.recording import RESOLUTION, quantise, quaternion_xyz, rotate, rounding_margin, sin_cos
+from knee_wear_core.bagio.recording import RESOLUTION, quantise, quaternion_xyz, rotate, rounding_margin, sin_cos
 from knee_wear_core.transforms import euler_xyz_matrix, quaternion_to_matrix
 
 
