@@ -6,7 +6,7 @@ import pytest
 
 from knee_wear_core.errors import InputError
 from knee_wear_core.bagio.recording import RESOLUTION, quantise, quaternion_xyz, rotate, rounding_margin, sin_cos
-from knee_wear_core.transforms import euler_xyz_matrix, quaternion_to_matrix
+from knee_wear_core.geometry.transforms import euler_xyz_matrix, quaternion_to_matrix
 
 
 def test_quantise_writes_the_double_nearest_the_decimal_record():
