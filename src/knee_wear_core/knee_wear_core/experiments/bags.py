@@ -14,13 +14,13 @@ from pathlib import Path
 import numpy as np
 
 from ..bagio.contract import ACTUATORS, FLUOROSCOPY, JOINT_STATE, PATELLA, TRANSFORM_STAMPED
-from ..bagio.recording import RESOLUTION, quantise, quaternion_xyz, rotate
+from ..bagio.recording import RESOLUTION, quantise
 from ..errors import require
 from .sources import (ARTEFACT_FORCE_N, BODY_WEIGHT_KG, CYCLES, FORCE5_RATE_HZ, PATELLA_RATE_HZ,
                       SEED, SIMULATOR_RATE_HZ, START_NS, axial_force_n, dm_fluoroscopy,
                       dm_gait_load, dm_pose_mm, dm_recorded_pose, joint_state, machine_feedback,
-                      periodic_profile, read_csv, sample_times_ns, transform, write_bag)
-from .designs import PatellofemoralDesign, data_file
+                      patella_transform_m, periodic_profile, read_csv, sample_times_ns, transform, write_bag)
+from .designs import data_file
 from ..geometry.joint_coordinates import joint_coordinates_from_pose
 from .lenhart2015 import lenhart2015_natural_gait
 
@@ -194,12 +194,9 @@ def _patella_stream(period_s, flexion_times_ns, flexion_rad) -> list:
     times = sample_times_ns(PATELLA_RATE_HZ, period_s)
     every = FORCE5_RATE_HZ // PATELLA_RATE_HZ
     require(np.array_equal(times, flexion_times_ns[::every]), 'patella stamps must be flexion stamps')
-    apex_m = (PatellofemoralDesign().trochlea_radius_mm / 1000.0, 0.0, 0.0)
-    stream = []
-    for t, angle in zip(times, flexion_rad[::every]):
-        rotation = quaternion_xyz(0.0, 0.0, -float(angle))
-        stream.append((int(t), PATELLA, transform(int(t), PATELLA, rotate(rotation, apex_m), rotation)))
-    return stream
+    return [(int(t), PATELLA, transform(int(t), PATELLA, *patella_transform_m(angle)))
+            for t, angle in zip(times, flexion_rad[::every])]
+
 
 
 def _measured_makers() -> dict:

@@ -9,13 +9,15 @@ contact_area_m2 and, where measured, cop_x_m, cop_y_m, cop_z_m (SI, the surface'
 pf_static_test: the input experiment of seed 000's static contact test on the parametric joint
 (the patella held at 30 deg flexion under 423 N, two 1 s cycles). pf_static_measured: its
 Table 1 measurement (medial 182 N 155 mm^2, lateral 241 N 280 mm^2; no centre of pressure)."""
+import math
 from pathlib import Path
 
 import numpy as np
 
 from ..bagio.contract import ACTUATORS, JOINT_STATE, PATELLA, TRANSFORM_STAMPED
-from .designs import PatellofemoralDesign, patella_pose
-from .sources import START_NS, joint_state, stamp, transform, write_bag
+from ..bagio.recording import quantise
+from ..geometry.transforms import matrix_to_quaternion
+from .sources import START_NS, joint_state, patella_transform_m, stamp, transform, write_bag
 from .studies import PF_STATIC_FLEXION_DEG, PF_STATIC_FORCE_N
 
 DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
@@ -77,21 +79,21 @@ def measured_bag(path, metadata: dict, surface: str, frames: list, poses_m: list
 
 
 def _pose_message(time_ns: int, surface: str, pose_m) -> dict:
-    message = transform(time_ns, PATELLA, pose_m)
+    pose_m = np.asarray(pose_m, float)
+    message = transform(time_ns, PATELLA, pose_m[:3, 3], matrix_to_quaternion(pose_m[:3, :3]))
     message['header']['frame_id'], message['child_frame_id'] = surface, 'opposing'
     return message
 
 
 def pf_static_test(path) -> Path:
-    pose = patella_pose(PatellofemoralDesign(), np.radians(PF_STATIC_FLEXION_DEG))
-    pose[:3, 3] /= 1000.0
-    flexion = float(np.radians(PF_STATIC_FLEXION_DEG))
+    flexion = float(quantise(math.radians(PF_STATIC_FLEXION_DEG), 'rad'))
+    pose = patella_transform_m(flexion)   # fixed arithmetic, as the Force 5 bag's: the same bits anywhere
     stream = []
     for k in range(2 * STATIC_RATE_HZ + 1):
         t = START_NS + k * 1_000_000_000 // STATIC_RATE_HZ
         stream.append((t, ACTUATORS, joint_state(t, ['flexion', 'axial_force'], [flexion, float('nan')],
                                                  [float('nan'), PF_STATIC_FORCE_N])))
-        stream.append((t, PATELLA, transform(t, PATELLA, pose)))
+        stream.append((t, PATELLA, transform(t, PATELLA, *pose)))
     metadata = {'subject': 'parametric patellofemoral joint (stand-in for seed 000 cadaver specimen)',
                 'geometry_preset': 'patellofemoral', 'activity': 'static contact test',
                 'cycles_recorded': 2, 'cycles_represented': 1, 'cycle_period_s': STATIC_PERIOD_S,

@@ -14,9 +14,9 @@ from scipy.interpolate import CubicSpline
 
 from ..bagio import BagWriter
 from ..bagio.contract import FRAMES
-from ..bagio.recording import quantise, quaternion_xyz
+from ..bagio.recording import quantise, quaternion_xyz, rotate
 from ..errors import require
-from .designs import data_file
+from .designs import PatellofemoralDesign, data_file
 from ..geometry.transforms import pose_matrix
 
 START_NS = 1_704_067_200 * 1_000_000_000
@@ -198,3 +198,11 @@ def write_bag(path, metadata: dict, topics: dict[str, str], stream) -> Path:
         for time_ns, topic, message in items:
             bag.write(topic, time_ns, message)
     return Path(path)
+
+
+def patella_transform_m(flexion_rad: float) -> tuple:
+    """(translation m, quaternion) of the preset patella turned by a recorded flexion, by fixed
+    arithmetic (recording.py): geometry.patella_pose's Rz(-flexion) with the apex on the trochlear arc."""
+    apex_m = (PatellofemoralDesign().trochlea_radius_mm / 1000.0, 0.0, 0.0)
+    rotation = quaternion_xyz(0.0, 0.0, -float(flexion_rad))
+    return rotate(rotation, apex_m), rotation
