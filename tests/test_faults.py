@@ -227,21 +227,31 @@ def test_the_graph_s_parameter_lists_are_what_the_nodes_declare():
 
 
 def test_another_publisher_on_the_graph_s_topics_stops_the_run_as_untrustworthy(tmp_path):
-    """Another graph on the same ROS domain (here one publisher of its fluoroscopy) would mix its
+    """Another graph on the same ROS domain (here a player of fluoroscopy samples) would mix its
     messages into this run's: the run stops, non-zero and marked incomplete, naming the topic."""
     import rclpy
     from geometry_msgs.msg import TransformStamped
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(ENV['ROS_DOMAIN_ID']))
+    playing = threading.Event()
     try:
         node = rclpy.create_node('another_graph', context=context)
-        node.create_publisher(TransformStamped, '/knee_sim/fluoroscopy', 10)
+        publisher = node.create_publisher(TransformStamped, '/knee_sim/fluoroscopy', 10)
+        sample = TransformStamped()
+        sample.transform.rotation.w = 1.0
+
+        def play():
+            while not playing.wait(0.02):
+                publisher.publish(sample)
+        player = threading.Thread(target=play, daemon=True)
         command = Command('run', *SMALL, '--out', str(tmp_path))
+        player.start()
         code = command.finish()
         assert code == 1, command.err[-3000:]
-        assert '/knee_sim/fluoroscopy has 2 publishers' in command.err and 'ROS_DOMAIN_ID' in command.err
+        assert '/knee_sim/fluoroscopy:' in command.err and 'ROS_DOMAIN_ID' in command.err, command.err[-3000:]
         summary = json.loads((tmp_path / 'summary.json').read_text())
         assert summary['complete'] is False and summary['steps_done'] < STEPS
         assert command.group_is_empty()
     finally:
+        playing.set()
         rclpy.shutdown(context=context)

@@ -15,7 +15,7 @@ AHEAD_CYCLES = 2      # cycles framed but not yet analysed before the replay wai
 RECORD_WAIT_S = 2.0   # at the end, the longest wait for the last outputs to reach the recorder
 STOPPED_RECORD_WAIT_S = 0.3   # the same for a stopped run, whose cycle in flight is never finished
 STALL_S = 60.0        # no sample, frame or step for this long: something is wrong, stop
-INTRUDER_CHECK_S = 1.0  # how often the graph looks for publishers on its topics other than its own
+INTRUDER_CHECK_S = 1.0  # how often the graph looks for stream samples it did not publish
 CHECK_S = 0.02        # how often the graph's progress and end are looked at
 
 
@@ -195,18 +195,19 @@ class Graph:
         self.streams = set(pipeline.topics(job.config))
 
     def intruder(self) -> str | None:
-        """Why the run cannot be trusted if a topic of the graph has a publisher that is not the
-        graph's own (each of its topics has one): another knee-sim run, node or player on the same
-        ROS domain, whose messages would mix with this run's and change its results unseen."""
+        """Why the run cannot be trusted if the contact node took in more samples of a stream than
+        the graph's own replay published: another knee-sim run, node or player on the same ROS
+        domain, whose messages mix with this run's and change its results unseen. (Messages are
+        counted, not publishers: a killed process's publishers stay in discovery for a while.)"""
         import os
-        node = self.contact
-        for topic in sorted(self.streams | set(self.topics)):
-            count = node.count_publishers(topic)
-            if count > 1:
+        for topic in sorted(self.streams):
+            received = self.contact.received.get(topic, 0)   # read first: published only grows
+            published = self.replay.published.get(topic, 0) if self.replay is not None else 0
+            if received > published + 1:   # one sample may be in flight between publish and its count
                 domain = os.environ.get('ROS_DOMAIN_ID', '0')
-                return (f'{topic} has {count} publishers, this graph one: another graph or player publishes '
-                        f'on ROS domain {domain}, and its messages would mix with this run\'s; give each run a '
-                        f'domain of its own (export ROS_DOMAIN_ID=N)')
+                return (f'{topic}: {received} samples received, {published} published by this graph\'s replay: '
+                        f'another graph or player publishes on ROS domain {domain}, and its messages mix with '
+                        f'this run\'s; give each run a domain of its own (export ROS_DOMAIN_ID=N)')
         return None
 
     def add_replay(self, rate: float, loops: int) -> None:
