@@ -163,3 +163,13 @@ def test_bad_vary_is_refused_before_any_run(tmp_path):
     done = sweep(tmp_path / 'y', '--vary', 'thickness_scale=-1', '--jobs', '1')
     assert done.returncode == 2 and 'thickness_scale' in done.stderr
     assert not (tmp_path / 'y' / 'nominal').exists()
+
+
+def test_the_largest_runs_are_given_out_first():
+    """Longest processing time first: a non-progressive run (one cycle) and a coarse grid go last."""
+    from knee_wear_core.studies.cluster import expected_work
+    base = {'mode': 'progressive', 'steps': 10, 'grid_per_compartment': 50}
+    work = {name: expected_work({**base, **change}) for name, change in
+            {'nominal': {}, 'non-progressive': {'mode': 'non-progressive'}, 'grid 25': {'grid_per_compartment': 25},
+             'steps 20': {'steps': 20}}.items()}
+    assert sorted(work, key=work.get, reverse=True) == ['steps 20', 'nominal', 'grid 25', 'non-progressive']

@@ -45,6 +45,14 @@ def dask_client(jobs: int, scheduler: str | None = None):
         yield client
 
 
+def expected_work(settings: dict) -> float:
+    """A run's work, roughly: the cycles it solves (one non-progressive, S progressive) times its
+    elements (grid^2). The largest go first, so the runs left at the end are the short ones and no
+    worker waits long for the last (longest processing time first)."""
+    steps = 1 if settings.get('mode') == 'non-progressive' else int(settings.get('steps', 1))
+    return float(steps) * float(settings.get('grid_per_compartment', 50)) ** 2
+
+
 def run_sweep(runs: list[Run], bag_path: str, base: dict, out: Path, client, progress=None,
               report=print) -> SweepOutcome:
     """Submit every unfinished run, store each as it completes; progress(done, total) after each."""
@@ -53,10 +61,12 @@ def run_sweep(runs: list[Run], bag_path: str, base: dict, out: Path, client, pro
     out.mkdir(parents=True, exist_ok=True)
     store.clear_partials(out)
     outcome = SweepOutcome(skipped=[r.name for r in runs if store.finished(out, r.name)])
-    todo = [r for r in runs if r.name not in outcome.skipped]
+    todo = sorted((r for r in runs if r.name not in outcome.skipped),
+                  key=lambda r: -expected_work({**base, **dict(r.changes)}))
     token = uuid.uuid4().hex[:8]
     futures = {client.submit(simulate_run, str(bag_path), {**base, **dict(run.changes)}, retries=RETRIES,
-                             pure=False, key=f'knee-sim-run-{run.name}-{token}'): run for run in todo}
+                             pure=False, key=f'knee-sim-run-{run.name}-{token}',
+                             priority=expected_work({**base, **dict(run.changes)})): run for run in todo}
     done = len(outcome.skipped)
     if progress:
         progress(done, len(runs))
