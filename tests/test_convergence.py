@@ -167,7 +167,8 @@ FAST = ['--cycles', '2000', '--steps', '1', '--max-levels', '3', '--set', 'grid_
         '--set', 'frames_per_cycle=21', '--set', 'contact_workers=0']
 
 
-@pytest.mark.parametrize('bag', ['dm_fluoro_gait', 'dm_simulator_gait', 'force5_patellofemoral'])
+@pytest.mark.parametrize('bag', ['dm_fluoro_gait', 'dm_simulator_gait', 'force5_patellofemoral',
+                                 'lenhart2015_natural_gait'])
 def test_simulate_converge_runs_on_each_shipped_experiment(tmp_path, bag):
     root = Path(__file__).resolve().parents[1]
     out = knee_sim('simulate', str(root / 'bags' / bag), '--converge', *FAST, '--out', str(tmp_path))
