@@ -77,22 +77,22 @@ def dask_cluster(tmp_path):
     workers = [subprocess.Popen([str(BIN / 'dask'), 'worker', address, '--nworkers', '1', '--nthreads', '1',
                                  '--no-dashboard', '--host', '127.0.0.1', '--no-nanny'], **common)
                for _ in range(2)]
-    processes = [scheduler, *workers]
     try:
         from distributed import Client
         with Client(address, timeout='60s') as client:
             client.wait_for_workers(2, timeout=120)
         yield address, workers
-    finally:
-        for process in processes:
-            if process.poll() is None:
-                process.terminate()
-        for process in processes:
-            try:
-                process.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+    finally:  # the workers first: left without their scheduler they wait to reconnect (30 s each)
+        for group in (workers, [scheduler]):
+            for process in group:
+                if process.poll() is None:
+                    process.terminate()
+            for process in group:
+                try:
+                    process.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait()
 
 
 def test_a_sweep_through_a_running_scheduler_equals_plain_simulate(tmp_path, dask_cluster):
