@@ -4,8 +4,10 @@ wall / simulate wall) and the elements per frame, plus where one cycle's time go
 
 Run: .venv/bin/python bench/natural.py [--repeats N]. Each repeat runs `knee-sim simulate` and
 `knee-sim run` on bags/lenhart2015_natural_gait with no flag but --out (the bag names its
-experiment) on a private ROS domain; the medians are reported. The machine is shared: compare
-ratios within one run, not wall times across runs.
+experiment) on a private ROS domain, and the same-run baseline: `knee-sim simulate --set
+contact_workers=0`, every cycle solved in the calling process; the medians are reported. The
+machine is shared: compare ratios within one run (in_process_over_run: how many times faster
+knee-sim run is than the engines alone in one process), not wall times across runs.
 """
 import argparse
 import json
@@ -24,15 +26,21 @@ REPO = Path(__file__).resolve().parents[1]
 BAG = REPO / 'bags' / 'lenhart2015_natural_gait'
 
 
-def timed(command: str, out: Path) -> tuple[float, dict]:
+def timed(command: str, out: Path, *extra: str) -> tuple[float, dict]:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(100 + random.randrange(100)))
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, '-m', 'knee_sim_ros.cli', command, str(BAG), '--out', str(out)], env=env,
-                          capture_output=True, text=True, timeout=3600)
+    done = subprocess.run([sys.executable, '-m', 'knee_sim_ros.cli', command, str(BAG), '--out', str(out), *extra],
+                          env=env, capture_output=True, text=True, timeout=3600)
     wall = time.perf_counter() - start
     if done.returncode != 0:
         sys.exit(f'knee-sim {command} failed ({done.returncode}): {done.stderr[-2000:]}')
     return wall, json.loads((out / 'summary.json').read_text())
+
+
+def same_summary(got: dict, want: dict) -> bool:
+    """Every surface's damage figures within 1e-9 of the other's."""
+    return all(abs(got['surfaces'][n][key] - v) <= 1e-9 * abs(v) for n, s in want['surfaces'].items()
+               for key, v in s.items() if isinstance(v, float))
 
 
 def elements_per_frame() -> dict:
@@ -49,23 +57,26 @@ def main() -> None:
     parser.add_argument('--repeats', type=int, default=1)
     args = parser.parse_args()
     sizes = elements_per_frame()
-    sims, runs, equal = [], [], []
+    sims, runs, alone, equal = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
             sim_wall, sim = timed('simulate', Path(tmp) / f'sim{k}')
             run_wall, run = timed('run', Path(tmp) / f'run{k}')
-            same = all(abs(run['surfaces'][n][key] - v) <= 1e-9 * abs(v) for n, s in sim['surfaces'].items()
-                       for key, v in s.items() if isinstance(v, float))
-            sims.append(sim_wall), runs.append(run_wall), equal.append(same and run['steps'] == sim['steps'])
-            print(f'repeat {k + 1}: simulate {sim_wall:.1f} s, run {run_wall:.1f} s, {run["steps"]} steps, '
-                  f'summaries equal to 1e-9: {equal[-1]}')
+            alone_wall, single = timed('simulate', Path(tmp) / f'alone{k}', '--set', 'contact_workers=0')
+            same = all(same_summary(other, sim) for other in (run, single))
+            sims.append(sim_wall), runs.append(run_wall), alone.append(alone_wall)
+            equal.append(same and run['steps'] == sim['steps'])
+            print(f'repeat {k + 1}: simulate {sim_wall:.1f} s, run {run_wall:.1f} s, simulate in one process '
+                  f'{alone_wall:.1f} s, {run["steps"]} steps, summaries equal to 1e-9: {equal[-1]}')
     from knee_wear_core.bagio import open_bag
     period = float(open_bag(BAG).metadata['cycle_period_s'])
     bag_time = run['steps'] * period
-    sim_wall, run_wall = statistics.median(sims), statistics.median(runs)
+    sim_wall, run_wall, alone_wall = statistics.median(sims), statistics.median(runs), statistics.median(alone)
     print(f'elements {sizes["elements"]} ({sizes["surfaces"]}), rays per frame {sizes["rays"]}')
-    print(f'real-time factor {bag_time / run_wall:.3f} (target >= 1), transport overhead {run_wall / sim_wall:.2f}')
+    print(f'real-time factor {bag_time / run_wall:.3f} (target >= 1), transport overhead {run_wall / sim_wall:.2f}, '
+          f'in one process / run {alone_wall / run_wall:.2f}')
     emit({'real_time_factor': bag_time / run_wall, 'transport_overhead': run_wall / sim_wall,
+          'in_process_over_run': alone_wall / run_wall, 'in_process_simulate_wall_s': alone_wall,
           'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'bag_time_s': bag_time, 'steps': run['steps'],
           'elements_per_frame': sizes['elements'], 'rays_per_frame': sizes['rays'],
           'summaries_equal': all(equal), 'repeats': args.repeats})

@@ -23,8 +23,9 @@ BAGS = 'bags'
 
 def first_cycle(config, bag):
     framer = pipeline.make_framer(config, bag.metadata)
+    streams = pipeline.pose_streams(config)
     for raw, msg in bag.decoded_messages(pipeline.topics(config)):
-        cycles = pipeline.feed(framer, raw.channel.topic, msg)
+        cycles = pipeline.feed(framer, raw.channel.topic, msg, streams)
         if cycles:
             return pipeline.analysis_to_cycle(config, cycles[0])
     raise AssertionError('no cycle')
@@ -51,10 +52,16 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
     # twice each: the second cycle's segments begin where the first cycle's solved (Joint.segment_starts)
     here = [pipeline.contact_cycle(mine, cycle) for _ in range(2)][-1]
     there = [pipeline.contact_cycle(theirs, cycle, pool) for _ in range(2)][-1]
+    assert_same(joint, here, there)
+    assert len(leftover_files()) == 1  # the next cycle's file, made ahead (ContactPool._make_spare)
+
+
+def assert_same(joint, here, there, fields=slab.PER_ELEMENT):
+    """Contact in this process `here` and on the pool `there`, the same bit for bit."""
     assert set(here) == set(there) == {s.name for s in joint.surfaces}
     for name in here:
         for mine, theirs in zip(here[name].results, there[name].results):
-            for field in slab.PER_ELEMENT:  # these came back through the shared file
+            for field in fields:  # these came back through the shared file
                 assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
                 assert getattr(mine, field).dtype == getattr(theirs, field).dtype
         assert np.array_equal(here[name].frames.pressure_mpa, there[name].frames.pressure_mpa)
@@ -66,8 +73,36 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
         assert np.array_equal(here[name].sliding_velocity_mm_s, there[name].sliding_velocity_mm_s, equal_nan=True)
         assert [r.summary.total_force_n for r in here[name].results] == \
             [r.summary.total_force_n for r in there[name].results]
+        assert [r.summary.as_dict() for r in here[name].results] == [r.summary.as_dict() for r in there[name].results]
     assert here[joint.primary.name].frames.pressure_mpa.max() > 0
-    assert len(leftover_files()) == 1  # the next cycle's file, made ahead (ContactPool._make_spare)
+
+
+def test_a_natural_knee_cycle_on_the_pool_equals_in_process_bit_for_bit():
+    """A joint of several pairs (joint.paired: the femur against the tibia and the patella) is
+    solved on the workers too: each surface's merged rows and sliding velocities come back through
+    the shared file, and are the in-process ones bit for bit (a part cycle, for time)."""
+    from dataclasses import replace
+    config = pipeline.PipelineConfig.from_mapping({'geometry': 'lenhart2015'})
+    joint = pipeline.build_joint(config)
+    whole = first_cycle(config, open_bag(f'{BAGS}/lenhart2015_natural_gait'))
+    part = slice(30, 54)   # stance, where both pairs load the femur
+    cycle = replace(whole, times_s=whole.times_s[part], poses=whole.poses[part],
+                    pair_poses={name: p[part] for name, p in whole.pair_poses.items()})
+    assert joint.pool_solves(cycle) and len(joint.sides) == 4
+    joint.set_damage({s.name: (np.linspace(0, 0.05, len(s.elements)), np.full(len(s.elements), 0.01))
+                      for s in joint.surfaces})
+    here = pipeline.contact_cycle(joint.copy(), cycle)
+    before = leftover_files()   # the module's pool's
+    pool = ContactPool(2, joint.recipe)
+    try:
+        there = pipeline.contact_cycle(joint.copy(), cycle, pool)
+        assert_same(joint, here, there, {**slab.PER_ELEMENT, **joint.per_element})
+    finally:
+        pool.close()
+    assert leftover_files() == before
+    femur = there['femur'].sliding_velocity_mm_s
+    assert not femur.flags.owndata and np.abs(femur).max() > 0   # the file's block, computed in the workers
+    assert there['femur'].frames.pressure_mpa.max() > 0
 
 
 def leftover_files():
@@ -79,7 +114,7 @@ def test_without_room_for_the_shared_file_the_results_travel_pickled_and_agree(p
     joint = pipeline.build_joint(config)
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
     shared = pipeline.contact_cycle(joint.copy(), cycle, pool)
-    monkeypatch.setattr(slab, 'create', lambda frames, elements: None)  # what a full tmpfs gives
+    monkeypatch.setattr(slab, 'create', lambda *layout: None)  # what a full tmpfs gives
     pipeline.contact_cycle(joint.copy(), cycle, pool)  # on the file made ahead; the next has none
     pickled = pipeline.contact_cycle(joint.copy(), cycle, pool)
     assert pickled[joint.primary.name].frames.pressure_mpa.flags.owndata   # stacked from pickled rows

@@ -70,6 +70,8 @@ class FrameResult:
     rays: Probe | None = None
     """Load mode: every element's last ray, where the next frame's solve starts from. Elements not
     cast at this pose (provably clear of contact) keep their last ray's values in the arrays above."""
+    sliding_velocity_mm_s: np.ndarray | None = None
+    """(n, 3), where the joint computes it with the frame (joint.paired); else from the cycle's frames."""
 
     @property
     def axial_force_n(self) -> float:

@@ -85,9 +85,12 @@ class SurfaceFrames:
 
         def rows(field):
             return stacked[field] if field in stacked else np.array([getattr(r, field) for r in results])
-        return cls(name, np.asarray(times_s, float), np.array([r.pose for r in results]),
-                   rows('pressure_mpa'), rows('target_points_mm'),
-                   np.array([r.summary.total_force_n for r in results]), period_s)
+        frames = cls(name, np.asarray(times_s, float), np.array([r.pose for r in results]),
+                     rows('pressure_mpa'), rows('target_points_mm'),
+                     np.array([r.summary.total_force_n for r in results]), period_s)
+        if results and results[0].sliding_velocity_mm_s is not None:
+            frames.sliding_velocity_mm_s = rows('sliding_velocity_mm_s')
+        return frames
 
 
 def faces_from_elements(surface: Surface, elements: ContactElements) -> Interpolation:
@@ -147,6 +150,10 @@ class Joint:
         starts = self.segment_starts(cycle)
         parts = [self.run_frames(cycle, part, starts.get(part.start)) for part in segments(len(cycle))]
         return self.assemble(cycle, parts)
+
+    def pool_solves(self, cycle: Cycle) -> bool:
+        """Whether a contact pool (run.parallel) can solve this cycle's segments: always."""
+        return True
 
     def segment_starts(self, cycle: Cycle) -> dict:
         """First frame of a segment -> the free DOFs to begin it from: the last cycle's at that

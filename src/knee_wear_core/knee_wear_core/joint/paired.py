@@ -15,20 +15,30 @@ pose history), so its wear and creep accumulate from every pair through the one 
 wear_node and simulation.accumulate_surface do for any surface. An element loaded by two pairs at
 once would need both slips apart; it gets their weighted mean.
 
-Not solved on a contact pool (run.parallel): the pipeline solves these joints in its own process.
+A kinematic cycle is solved in segments (joint.model.SEGMENTS), each frame's pairs merged and its
+sliding velocities computed with it (the poses of every pair are given at every frame, so each
+pair's time derivative is known in any segment): a contact pool (run.parallel) solves them on its
+workers, the merged per-element rows and the velocities coming back through its shared file
+(PER_ELEMENT), and the results are the same bit for bit. In load mode the primary pair's poses
+are solved frame by frame, so its velocities need the whole cycle's: such a cycle is solved in
+this process, in one run of frames, as before.
 """
 import copy
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..contact.pair import ContactPair, FrameResult, TargetLayer, _summarise_rows
+from ..contact.pair import ContactPair, FrameResult, TargetLayer
 from ..errors import require
-from ..geometry.surfaces import COMPARTMENT_NAMES
 from ..geometry.transforms import invert
 from ..wear.cycle import Cycle
-from ..wear.sliding_velocity import sliding_velocity
-from .model import SurfaceFrames, WearSurface, faces_from_elements
+from ..wear.sliding_velocity import pose_rates
+from .merge import merged_result, merged_velocity
+from .model import Joint, WearSurface, faces_from_elements, segments
+
+PER_ELEMENT = {'sliding_velocity_mm_s': ('<f8', (3,))}
+"""Per-element FrameResult fields beyond a Joint's (run.slab.PER_ELEMENT): a pool's shared file holds
+them too. Name: (dtype, trailing shape)."""
 
 
 @dataclass
@@ -46,7 +56,7 @@ class PairedJoint:
     surfaces: WearSurface per deformable surface (its `pair` is its first side's);
     sides: every Side, the primary pair's forward side first."""
 
-    parallel = False
+    per_element = PER_ELEMENT
 
     def __init__(self, surfaces: list[WearSurface], sides: list[Side], free=('si',), medial_fraction=None):
         self.surfaces, self.sides = surfaces, sides
@@ -87,20 +97,66 @@ class PairedJoint:
                 e = elements[target]
                 side.pair.target_layer = TargetLayer(at_faces(e.thickness_mm), at_faces(e.damage_mm))
 
-    def run_cycle(self, cycle: Cycle) -> dict[str, SurfaceFrames]:
+    def run_cycle(self, cycle: Cycle) -> dict:
         return self.run_cycle_with_results(cycle)[0]
 
     def run_cycle_with_results(self, cycle: Cycle):
         """(SurfaceFrames with their sliding velocities, FrameResults) per surface, in frame order."""
-        per_side = self.run_frames(cycle, range(len(cycle)))
-        self.last_free_dofs = None
-        frames, results = {}, {}
-        for surface in self.surfaces:
-            mine = [(side, per_side[k]) for k, side in enumerate(self.sides) if side.pair.casting.name == surface.name]
-            frames[surface.name], results[surface.name] = self._merge(surface, cycle, mine)
-        return frames, results
+        parts = segments(len(cycle)) if self.pool_solves(cycle) else [range(len(cycle))]
+        return self.assemble(cycle, [self.run_frames(cycle, part) for part in parts])
 
-    def run_frames(self, cycle: Cycle, frames: range, start=None) -> list[list[FrameResult]]:
+    def pool_solves(self, cycle: Cycle) -> bool:
+        """Kinematic cycles (module docstring)."""
+        return not cycle.load_mode
+
+    def segment_starts(self, cycle: Cycle) -> dict:
+        """None: kinematic segments solve nothing; load mode runs the cycle in one piece, from the nominal pose."""
+        return {}
+
+    def assemble(self, cycle: Cycle, parts: list[dict], stacked: dict | None = None):
+        """As Joint.assemble: the velocities come with the results (SurfaceFrames.from_results)."""
+        return Joint.assemble(self, cycle, parts, stacked)
+
+    def run_frames(self, cycle: Cycle, frames: range, start=None) -> dict[str, list[FrameResult]]:
+        """Per surface its FrameResult at each of the frames, the pairs it casts in merged, with
+        its sliding velocity. start: load mode's free DOFs to begin from."""
+        return self._frames(cycle, frames, start, velocities=True)
+
+    def frame_results(self, cycle: Cycle) -> dict[str, FrameResult]:
+        """Per surface its FrameResult at the cycle's first frame, the pairs' pressures summed
+        (`knee-sim contact --experiment`: one instant, no sliding velocity)."""
+        return {name: rows[0] for name, rows in self._frames(cycle, range(1), None, velocities=False).items()}
+
+    def _frames(self, cycle: Cycle, frames: range, start, velocities: bool) -> dict[str, list[FrameResult]]:
+        per_side = self._solve(cycle, frames, start)
+        rates = [self._rates(cycle, side, per_side[k]) for k, side in enumerate(self.sides)] if velocities else None
+        out = {}
+        for surface in self.surfaces:
+            mine = [k for k, side in enumerate(self.sides) if side.pair.casting.name == surface.name]
+            rows = []
+            for j, i in enumerate(frames):
+                parts = [per_side[k][j] for k in mine]
+                result = parts[0] if len(parts) == 1 else merged_result(surface.elements, parts)
+                if rates is not None:
+                    result.sliding_velocity_mm_s = merged_velocity(parts, [rates[k][i] for k in mine],
+                                                                   surface.elements.normals, result.pressure_mpa)
+                rows.append(result)
+            out[surface.name] = rows
+        return out
+
+    def _rates(self, cycle: Cycle, side: Side, results: list[FrameResult]) -> np.ndarray:
+        """dT/dt of the side's pose at every frame of the cycle (wear.sliding_velocity.pose_rates):
+        from the poses given, or in load mode (the primary pair's solved) from its results."""
+        primary = side.pair_name == self.sides[0].pair_name
+        if primary and cycle.load_mode:
+            require(len(results) == len(cycle), 'load mode: a paired joint solves the whole cycle at once')
+            poses = np.array([r.pose for r in results])
+        else:
+            given = np.asarray(cycle.poses if primary else pair_poses(cycle, side.pair_name))
+            poses = np.array([invert(p) for p in given]) if side.reverse else given
+        return pose_rates(cycle.times_s, poses, cycle.period_s)
+
+    def _solve(self, cycle: Cycle, frames: range, start=None) -> list[list[FrameResult]]:
         """Per side, its FrameResult at each frame: the primary pair solved (load mode) or
         prescribed, every other pair prescribed; reverse sides at the inverse solved pose."""
         out = [[] for _ in self.sides]
@@ -120,63 +176,14 @@ class PairedJoint:
                 out[k].append(result)
         return out
 
-    def frame_results(self, cycle: Cycle) -> dict[str, FrameResult]:
-        """Per surface its FrameResult at the cycle's first frame, the pairs' pressures summed
-        (`knee-sim contact --experiment`: one instant, no sliding velocity)."""
-        per_side = self.run_frames(cycle, range(1))
-        out = {}
-        for surface in self.surfaces:
-            parts = [per_side[k][0] for k, side in enumerate(self.sides) if side.pair.casting.name == surface.name]
-            if len(parts) == 1:
-                out[surface.name] = parts[0]
-                continue
-            pressure = sum(r.pressure_mpa for r in parts)
-            dominant = np.argmax(np.stack([r.pressure_mpa for r in parts]), axis=0)
-            points = np.choose(dominant[:, None], [r.target_points_mm for r in parts])
-            out[surface.name] = self._merged_result(surface, 0, pressure, points, parts)
-        return out
-
-    def _merge(self, surface: WearSurface, cycle: Cycle, mine: list):
-        """One surface's frames and results from the sides it casts in (module docstring)."""
-        stacks = []
-        for side, results in mine:
-            f = SurfaceFrames.from_results(surface.name, cycle.times_s, results, cycle.period_s)
-            f.sliding_velocity_mm_s = sliding_velocity(f.times_s, f.poses, f.target_points_mm,
-                                                       surface.elements.normals, f.period_s,
-                                                       where=f.pressure_mpa > 0)
-            stacks.append((f, results))
-        if len(stacks) == 1:
-            return stacks[0]
-        pressure = sum(f.pressure_mpa for f, _ in stacks)
-        weighted = sum(f.pressure_mpa[..., None] * f.sliding_velocity_mm_s for f, _ in stacks)
-        velocity = np.divide(weighted, pressure[..., None], out=np.zeros_like(weighted),
-                             where=pressure[..., None] > 0)
-        dominant = np.argmax(np.stack([f.pressure_mpa for f, _ in stacks]), axis=0)   # (F, n)
-        points = np.choose(dominant[..., None], [f.target_points_mm for f, _ in stacks])
-        merged = [self._merged_result(surface, i, pressure[i], points[i], [r[i] for _, r in stacks])
-                  for i in range(len(cycle))]
-        frames = SurfaceFrames(surface.name, np.asarray(cycle.times_s, float), stacks[0][0].poses, pressure, points,
-                               np.array([r.summary.total_force_n for r in merged]), cycle.period_s)
-        frames.sliding_velocity_mm_s = velocity
-        return frames, merged
-
-    @staticmethod
-    def _merged_result(surface: WearSurface, i: int, p: np.ndarray, points: np.ndarray, parts: list) -> FrameResult:
-        e = surface.elements
-        loaded = np.flatnonzero(p > 0)
-        compartments = {name: _summarise_rows(e, p, loaded[e.compartment_masks[code][loaded]])
-                        for code, name in COMPARTMENT_NAMES.items() if code in e.compartment_masks}
-        first = parts[0]
-        return FrameResult(first.pose, p, np.maximum.reduce([r.interpenetration_mm for r in parts]),
-                           first.target_face, points, _summarise_rows(e, p, loaded), compartments,
-                           sum(r.saturated_elements for r in parts), first.iterations, first.free_dofs,
-                           first.load_axis)
-
 
 def pair_pose(cycle: Cycle, pair: str, i: int, primary: bool) -> np.ndarray:
     """Frame i's pose of the pair (target in casting): Cycle.poses for the primary pair."""
-    if primary:
-        return cycle.poses[i]
+    return cycle.poses[i] if primary else pair_poses(cycle, pair)[i]
+
+
+def pair_poses(cycle: Cycle, pair: str) -> np.ndarray:
+    """The cycle's (F, 4, 4) poses of a pair but the primary."""
     poses = (cycle.pair_poses or {}).get(pair)
     require(poses is not None, f'cycle {cycle.name}: no poses for contact pair {pair!r}')
-    return poses[i]
+    return poses

@@ -56,10 +56,10 @@ def frame_reports(bag, config: PipelineConfig, time_s: float) -> tuple[dict, dic
     """(per surface its report, per surface its FrameResult) at bag time time_s."""
     joint = build_joint(config)
     cycle = frame_cycle(bag, config, time_s)
-    if getattr(joint, 'parallel', True):
-        results = {name: rs[0] for name, rs in joint.run_frames(cycle, range(1)).items()}
-    else:
+    if hasattr(joint, 'frame_results'):   # joint.paired: the pairs merged, no velocity (one instant)
         results = joint.frame_results(cycle)
+    else:
+        results = {name: rs[0] for name, rs in joint.run_frames(cycle, range(1)).items()}
     reports = {}
     for name, result in results.items():
         report = result.as_dict()

@@ -133,7 +133,8 @@ class ContactPool:
             self.warm(joint.recipe)
         damage = {s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in joint.surfaces}
         parts = segments(len(cycle))
-        key = (len(cycle), tuple((s.name, len(s.elements)) for s in joint.surfaces))
+        key = (len(cycle), tuple((s.name, len(s.elements)) for s in joint.surfaces),
+               tuple(getattr(joint, 'per_element', {}).items()))   # joint.paired's results carry more
         shared = self._take_spare(key)
         spec = shared[0] if shared is not None else None
         if spec is not None:
@@ -164,11 +165,11 @@ class ContactPool:
         if spare is not None and spare[0] == key:
             return spare[1]
         _discard(spare)
-        return slab.create(key[0], dict(key[1]))
+        return slab.create(key[0], dict(key[1]), dict(key[2]))
 
     def _make_spare(self, key) -> None:
         from . import slab
-        self._spare = (key, slab.create(key[0], dict(key[1])))
+        self._spare = (key, slab.create(key[0], dict(key[1]), dict(key[2])))
 
     def _hand_out(self, parts: list) -> None:
         """The cycle's segments `parts` to every worker, which claim them one by one."""

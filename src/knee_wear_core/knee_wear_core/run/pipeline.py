@@ -286,7 +286,7 @@ def contact_cycle(joint: Joint, cycle: Cycle, pool=None) -> dict[str, SurfaceCon
 def start_contact_cycle(joint: Joint, cycle: Cycle, pool=None):
     """contact_cycle, begun on the pool; returns the call that finishes it (computes it all
     without a pool), so the caller can publish the previous cycle's outputs meanwhile."""
-    if pool is None or not getattr(joint, 'parallel', True):  # joint.paired: solved here
+    if pool is None or not joint.pool_solves(cycle):  # joint.paired in load mode: solved here
         return lambda: _with_velocities(joint, *joint.run_cycle_with_results(cycle))
     finish = pool.submit_cycle(joint, cycle)
     return lambda: _with_velocities(joint, *finish())

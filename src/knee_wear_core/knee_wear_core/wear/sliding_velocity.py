@@ -92,10 +92,20 @@ def sliding_velocity(times_s, poses, target_points_mm, normals, period_s: float 
     if where is not None:
         mask &= np.asarray(where, bool)
     frame, element = np.nonzero(mask)
-    x = points[frame, element]
-    velocity = np.einsum('kij,kj->ki', rates[frame, :3, :3], x) + rates[frame, :3, 3]
-    n = normals[element]
-    velocity -= np.einsum('ki,ki->k', velocity, n)[:, None] * n
     out = np.zeros(points.shape)
-    out[frame, element] = velocity
+    out[frame, element] = _tangential(rates[frame], points[frame, element], normals[element])
     return out
+
+
+def sliding_velocity_at(rate: np.ndarray, target_points_mm: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """sliding_velocity of some elements at one frame, (k, 3): rate is that frame's dT/dt (4, 4)
+    (pose_rates), target_points_mm and normals the elements' (k, 3). The same arithmetic entry by
+    entry, so a joint that computes its velocities frame by frame (joint.paired) gets its numbers."""
+    return _tangential(np.broadcast_to(rate, (len(normals), 4, 4)), target_points_mm, normals)
+
+
+def _tangential(rates, x, n) -> np.ndarray:
+    """The velocity dT/dt X of each entry's material point X, less its part along the normal n."""
+    velocity = np.einsum('kij,kj->ki', rates[:, :3, :3], x) + rates[:, :3, 3]
+    velocity -= np.einsum('ki,ki->k', velocity, n)[:, None] * n
+    return velocity

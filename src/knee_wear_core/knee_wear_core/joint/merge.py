@@ -1,0 +1,50 @@
+"""One surface's contact at one frame from the several pairs it takes part in (joint.paired).
+
+Its pressure is the pairs' sum; the opposing point and the target triangle are those of the pair
+pressing hardest there (the first where none does), the interpenetration the deepest; the sliding
+velocity is the pressure-weighted mean of the pairs' velocities. Each is one numpy pass over the
+surface's elements, or over those a pair loads.
+"""
+import numpy as np
+
+from ..contact.elements import ContactElements
+from ..contact.pair import FrameResult, _summarise_rows
+from ..geometry.surfaces import COMPARTMENT_NAMES
+from ..wear.sliding_velocity import sliding_velocity_at
+
+
+def merged_result(elements: ContactElements, parts: list[FrameResult]) -> FrameResult:
+    """The pairs' FrameResults `parts` on one surface's elements as one (the first gives the pose,
+    target face, iterations and free DOFs)."""
+    p = sum(r.pressure_mpa for r in parts)
+    points, best = np.array(parts[0].target_points_mm), parts[0].pressure_mpa
+    for part in parts[1:]:
+        harder = part.pressure_mpa > best   # ties stay with the earlier pair
+        points[harder] = part.target_points_mm[harder]
+        best = np.maximum(best, part.pressure_mpa)
+    loaded = np.flatnonzero(p > 0)
+    compartments = {name: _summarise_rows(elements, p, loaded[elements.compartment_masks[code][loaded]])
+                    for code, name in COMPARTMENT_NAMES.items() if code in elements.compartment_masks}
+    first = parts[0]
+    return FrameResult(first.pose, p, np.maximum.reduce([r.interpenetration_mm for r in parts]),
+                       first.target_face, points, _summarise_rows(elements, p, loaded), compartments,
+                       sum(r.saturated_elements for r in parts), first.iterations, first.free_dofs,
+                       first.load_axis)
+
+
+def merged_velocity(parts: list[FrameResult], rates: list[np.ndarray], normals: np.ndarray,
+                    pressure_mpa: np.ndarray) -> np.ndarray:
+    """(n, 3) sliding velocity at one frame: each pair's where it loads the element (its rate
+    dT/dt at this frame, its opposing points), weighted by its pressure where several pairs are
+    merged; pressure_mpa their sum; 0 where none loads."""
+    out = np.zeros((len(normals), 3))
+    for part, rate in zip(parts, rates):
+        rows = np.flatnonzero(part.pressure_mpa > 0)
+        velocity = sliding_velocity_at(rate, part.target_points_mm[rows], normals[rows])
+        if len(parts) == 1:
+            out[rows] = velocity
+            return out
+        out[rows] += part.pressure_mpa[rows, None] * velocity
+    rows = np.flatnonzero(pressure_mpa > 0)
+    out[rows] /= pressure_mpa[rows, None]
+    return out
