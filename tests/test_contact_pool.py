@@ -65,7 +65,9 @@ def assert_same(joint, here, there, fields=slab.PER_ELEMENT):
                 assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
                 assert getattr(mine, field).dtype == getattr(theirs, field).dtype
         assert np.array_equal(here[name].frames.pressure_mpa, there[name].frames.pressure_mpa)
-        assert np.array_equal(here[name].frames.target_points_mm, there[name].frames.target_points_mm, equal_nan=True)
+        if here[name].frames.target_points_mm is not None or there[name].frames.target_points_mm is not None:
+            assert np.array_equal(here[name].frames.target_points_mm, there[name].frames.target_points_mm,
+                                  equal_nan=True)
         # the stacked arrays are the shared file's own blocks, with every frame's row in place
         stacked = there[name].frames.pressure_mpa
         assert not stacked.flags.owndata
@@ -96,10 +98,11 @@ def test_a_natural_knee_cycle_on_the_pool_equals_in_process_bit_for_bit():
     pool = ContactPool(2, joint.recipe)
     try:
         there = pipeline.contact_cycle(joint.copy(), cycle, pool)
-        assert_same(joint, here, there, {**slab.PER_ELEMENT, **joint.per_element})
+        assert_same(joint, here, there, joint.per_element)
     finally:
         pool.close()
     assert leftover_files() == before
+    assert all(r.target_points_mm is None for c in (here, there) for r in c['femur'].results)   # not kept
     femur = there['femur'].sliding_velocity_mm_s
     assert not femur.flags.owndata and np.abs(femur).max() > 0   # the file's block, computed in the workers
     assert there['femur'].frames.pressure_mpa.max() > 0

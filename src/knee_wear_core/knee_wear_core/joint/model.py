@@ -68,7 +68,7 @@ class SurfaceFrames:
     times_s: np.ndarray               # (F,)
     poses: np.ndarray                 # (F, 4, 4) opposing surface's frame in this surface's frame
     pressure_mpa: np.ndarray          # (F, n)
-    target_points_mm: np.ndarray      # (F, n, 3) opposing material point, opposing frame
+    target_points_mm: np.ndarray | None   # (F, n, 3) opposing material point, opposing frame (None: not kept)
     total_force_n: np.ndarray         # (F,)
     period_s: float | None = None
     sliding_velocity_mm_s: np.ndarray | None = None
@@ -84,12 +84,15 @@ class SurfaceFrames:
         stacked = stacked or {}
 
         def rows(field):
-            return stacked[field] if field in stacked else np.array([getattr(r, field) for r in results])
+            if field in stacked:
+                return stacked[field]
+            if results and getattr(results[0], field) is None:   # not kept (joint.paired.PER_ELEMENT)
+                return None
+            return np.array([getattr(r, field) for r in results])
         frames = cls(name, np.asarray(times_s, float), np.array([r.pose for r in results]),
                      rows('pressure_mpa'), rows('target_points_mm'),
                      np.array([r.summary.total_force_n for r in results]), period_s)
-        if results and results[0].sliding_velocity_mm_s is not None:
-            frames.sliding_velocity_mm_s = rows('sliding_velocity_mm_s')
+        frames.sliding_velocity_mm_s = rows('sliding_velocity_mm_s')
         return frames
 
 

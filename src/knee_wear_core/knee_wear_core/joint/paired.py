@@ -36,9 +36,12 @@ from ..wear.sliding_velocity import pose_rates
 from .merge import merged_result, merged_velocity
 from .model import Joint, WearSurface, faces_from_elements, segments
 
-PER_ELEMENT = {'sliding_velocity_mm_s': ('<f8', (3,))}
-"""Per-element FrameResult fields beyond a Joint's (run.slab.PER_ELEMENT): a pool's shared file holds
-them too. Name: (dtype, trailing shape)."""
+PER_ELEMENT = {'pressure_mpa': ('<f8', ()), 'interpenetration_mm': ('<f8', ()),
+               'sliding_velocity_mm_s': ('<f8', (3,))}
+"""The per-element FrameResult fields its frames keep (name: dtype, trailing shape), which a pool's
+shared file holds (run.slab.PER_ELEMENT: a Joint's). The opposing points and triangles have given
+the velocity and are not kept (None): 32 of 72 bytes per element and frame, a third of a natural
+knee's cycle file (190 MB instead of 343), which costs its size again in page zeroing each cycle."""
 
 
 @dataclass
@@ -140,6 +143,7 @@ class PairedJoint:
                 if rates is not None:
                     result.sliding_velocity_mm_s = merged_velocity(parts, [rates[k][i] for k in mine],
                                                                    surface.elements.normals, result.pressure_mpa)
+                    result.target_points_mm = result.target_face = None   # PER_ELEMENT
                 rows.append(result)
             out[surface.name] = rows
         return out

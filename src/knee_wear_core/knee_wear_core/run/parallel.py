@@ -134,7 +134,7 @@ class ContactPool:
         damage = {s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in joint.surfaces}
         parts = segments(len(cycle))
         key = (len(cycle), tuple((s.name, len(s.elements)) for s in joint.surfaces),
-               tuple(getattr(joint, 'per_element', {}).items()))   # joint.paired's results carry more
+               tuple(getattr(joint, 'per_element', slab.PER_ELEMENT).items()))   # joint.paired keeps fewer
         shared = self._take_spare(key)
         spec = shared[0] if shared is not None else None
         if spec is not None:

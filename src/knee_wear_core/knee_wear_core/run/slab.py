@@ -55,8 +55,8 @@ def _views(blocks, buffer) -> dict:
     return {(b.surface, b.field): np.ndarray(b.shape, np.dtype(b.dtype), buffer, b.offset) for b in blocks}
 
 
-def layout(path: str, frames: int, elements: dict[str, int], extra: dict | None = None) -> SlabSpec:
-    """extra: per-element fields beyond PER_ELEMENT that the joint's results carry (joint.paired)."""
+def layout(path: str, frames: int, elements: dict[str, int], fields: dict | None = None) -> SlabSpec:
+    """fields: the per-element fields the joint's results keep, if not PER_ELEMENT (joint.paired)."""
     blocks, damage, offset = [], [], 0
 
     def add(into, surface, field, shape, dtype):
@@ -64,7 +64,7 @@ def layout(path: str, frames: int, elements: dict[str, int], extra: dict | None 
         into.append(Block(surface, field, offset, shape, dtype))
         offset += -(-int(np.prod(shape)) * np.dtype(dtype).itemsize // 64) * 64
     for surface, count in elements.items():
-        for field, (dtype, tail) in {**PER_ELEMENT, **(extra or {})}.items():
+        for field, (dtype, tail) in (fields or PER_ELEMENT).items():
             add(blocks, surface, field, (frames, count, *tail), dtype)
         for field in DAMAGE:
             add(damage, surface, field, (count,), '<f8')
@@ -86,13 +86,13 @@ def read_damage(spec: SlabSpec) -> dict[str, tuple]:
             for surface in dict.fromkeys(b.surface for b in spec.damage)}
 
 
-def create(frames: int, elements: dict[str, int], extra: dict | None = None) -> tuple[SlabSpec, mmap.mmap] | None:
+def create(frames: int, elements: dict[str, int], fields: dict | None = None) -> tuple[SlabSpec, mmap.mmap] | None:
     """A zeroed file for one cycle, mapped here; None when there is no room for it (the caller
     then lets the results travel pickled). The space is reserved now, so a full tmpfs is a
     refusal here rather than a SIGBUS in a worker mid-write."""
     directory = _TMPFS if os.path.isdir(_TMPFS) else None
     fd, path = tempfile.mkstemp(prefix=f'knee-sim-cycle-{os.getpid()}-', dir=directory)
-    spec = layout(path, frames, elements, extra)
+    spec = layout(path, frames, elements, fields)
     try:
         if hasattr(os, 'posix_fallocate'):
             os.posix_fallocate(fd, 0, spec.size)
