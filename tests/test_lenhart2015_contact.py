@@ -37,7 +37,7 @@ def table():
     bag, joint = open_bag(REPO / 'bags' / 'lenhart2015_natural_gait'), build_joint(config)
     rows = []
     for index, frame in enumerate(FRAMES):
-        per_side = joint.run_frames(frame_cycle(bag, config, frame * 0.01), range(1))
+        per_side = joint.side_frames(frame_cycle(bag, config, frame * 0.01), range(1))  # each pair on its own
         for side, results in zip(joint.sides, per_side):
             mesh, pair = side.pair.casting.name, PAIRS[side.pair_name]
             ours = results[0].pressure_mpa * 1e6
@@ -80,6 +80,6 @@ def test_the_deepest_crossing_is_not_jams_proximity_where_the_patella_edge_cross
     joint = assemble(spec)
     config = PipelineConfig(geometry='lenhart2015')
     cycle = frame_cycle(open_bag(REPO / 'bags' / 'lenhart2015_natural_gait'), config, 0.0)
-    per_side = joint.run_frames(cycle, range(1))
+    per_side = joint.side_frames(cycle, range(1))
     patella = next(r for s, r in zip(joint.sides, per_side) if s.pair.casting.name == 'patella')[0]
     assert patella.pressure_mpa.max() / (JAM['patella_pressure_PF_pa'][0].max() / 1e6) > 1.2

@@ -169,19 +169,23 @@ class ContactPair:
                                   self.max_proximity_mm, self.nearby.rows(pose))
         else:
             found = probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
-        h, delta = self.layer(found.target_face)
-        p, _ = pressure_mpa(self.law, self.material, found.interpenetration_mm, h, delta)
-        return self._result(pose, found, p, h, delta)
+        hit = np.flatnonzero(found.target_face >= 0)  # only these can press: a miss's strain is 0 (a few %)
+        h, delta = self.layer(found.target_face[hit], hit)
+        p = np.zeros(len(self.elements))
+        p[hit] = pressure_mpa(self.law, self.material, found.interpenetration_mm[hit], h, delta)[0]
+        return self._result(pose, found, p, h, delta, rows=hit)
 
-    def _result(self, pose, found, p, h, delta, iterations=0) -> FrameResult:
+    def _result(self, pose, found, p, h, delta, iterations=0, rows=None) -> FrameResult:
+        """rows: the elements h and delta hold (default: all); the others are clear of the target."""
         e = self.elements
+        d = found.interpenetration_mm if rows is None else found.interpenetration_mm[rows]
         loaded = np.flatnonzero(p > 0)
         summary = _summarise_rows(e, p, loaded)
         compartments = {name: _summarise_rows(e, p, loaded[e.compartment_masks[code][loaded]])
                         for code, name in COMPARTMENT_NAMES.items() if code in e.compartment_masks}
         return FrameResult(pose, p, found.interpenetration_mm, found.target_face, found.target_points_mm.T,
                            summary, compartments,
-                           int(saturated(self.law, found.interpenetration_mm, h, delta).sum()), iterations,
+                           int(saturated(self.law, d, h, delta).sum()), iterations,
                            load_axis=self.load_axis)
 
     # ------------------------------------------------------------ load mode

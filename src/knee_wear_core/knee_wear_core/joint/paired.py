@@ -131,7 +131,7 @@ class PairedJoint:
         return {name: rows[0] for name, rows in self._frames(cycle, range(1), None, velocities=False).items()}
 
     def _frames(self, cycle: Cycle, frames: range, start, velocities: bool) -> dict[str, list[FrameResult]]:
-        per_side = self._solve(cycle, frames, start)
+        per_side = self.side_frames(cycle, frames, start)
         rates = [self._rates(cycle, side, per_side[k]) for k, side in enumerate(self.sides)] if velocities else None
         out = {}
         for surface in self.surfaces:
@@ -160,7 +160,7 @@ class PairedJoint:
             poses = np.array([invert(p) for p in given]) if side.reverse else given
         return pose_rates(cycle.times_s, poses, cycle.period_s)
 
-    def _solve(self, cycle: Cycle, frames: range, start=None) -> list[list[FrameResult]]:
+    def side_frames(self, cycle: Cycle, frames: range, start=None) -> list[list[FrameResult]]:
         """Per side, its FrameResult at each frame: the primary pair solved (load mode) or
         prescribed, every other pair prescribed; reverse sides at the inverse solved pose."""
         out = [[] for _ in self.sides]
