@@ -68,7 +68,7 @@ class SurfaceFrames:
     times_s: np.ndarray               # (F,)
     poses: np.ndarray                 # (F, 4, 4) opposing surface's frame in this surface's frame
     pressure_mpa: np.ndarray          # (F, n)
-    target_points_mm: np.ndarray      # (F, n, 3) opposing material point, opposing frame
+    target_points_mm: np.ndarray | None   # (F, n, 3) opposing material point, opposing frame (None: not kept)
     total_force_n: np.ndarray         # (F,)
     period_s: float | None = None
     sliding_velocity_mm_s: np.ndarray | None = None
@@ -84,10 +84,16 @@ class SurfaceFrames:
         stacked = stacked or {}
 
         def rows(field):
-            return stacked[field] if field in stacked else np.array([getattr(r, field) for r in results])
-        return cls(name, np.asarray(times_s, float), np.array([r.pose for r in results]),
-                   rows('pressure_mpa'), rows('target_points_mm'),
-                   np.array([r.summary.total_force_n for r in results]), period_s)
+            if field in stacked:
+                return stacked[field]
+            if results and getattr(results[0], field) is None:   # not kept (joint.paired.PER_ELEMENT)
+                return None
+            return np.array([getattr(r, field) for r in results])
+        frames = cls(name, np.asarray(times_s, float), np.array([r.pose for r in results]),
+                     rows('pressure_mpa'), rows('target_points_mm'),
+                     np.array([r.summary.total_force_n for r in results]), period_s)
+        frames.sliding_velocity_mm_s = rows('sliding_velocity_mm_s')
+        return frames
 
 
 def faces_from_elements(surface: Surface, elements: ContactElements) -> Interpolation:
@@ -147,6 +153,10 @@ class Joint:
         starts = self.segment_starts(cycle)
         parts = [self.run_frames(cycle, part, starts.get(part.start)) for part in segments(len(cycle))]
         return self.assemble(cycle, parts)
+
+    def pool_solves(self, cycle: Cycle) -> bool:
+        """Whether a contact pool (run.parallel) can solve this cycle's segments: always."""
+        return True
 
     def segment_starts(self, cycle: Cycle) -> dict:
         """First frame of a segment -> the free DOFs to begin it from: the last cycle's at that
