@@ -244,7 +244,7 @@ def test_another_publisher_on_the_graph_s_topics_stops_the_run_as_untrustworthy(
             while not playing.wait(0.02):
                 publisher.publish(sample)
         player = threading.Thread(target=play, daemon=True)
-        command = Command('run', *SMALL, '--out', str(tmp_path))
+        command = Command('run', *SMALL[:-2], '--rate', '1', '--out', str(tmp_path))  # time to discover it
         player.start()
         code = command.finish()
         assert code == 1, command.err[-3000:]

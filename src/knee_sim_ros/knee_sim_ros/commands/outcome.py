@@ -101,6 +101,8 @@ def interrupted_early(command: str, error: Interrupted) -> int:
 
 
 def mark(summary: dict, why: str | None) -> dict:
+    if why is not None:   # stopped for a cause, even after its last step (foreign samples): not a result
+        summary['complete'] = False
     if not summary['complete']:
         summary['stopped'] = why
     return summary

@@ -120,6 +120,7 @@ class _Watch:
         contact, wear = graph.contact, graph.wear
         self.progress.update(wear.state.step)
         if wear.finished.is_set():
+            self.why = graph.intruder()  # a last look: samples not its own make the run untrustworthy
             return True
         if self.stops is not None and self.stops.signum is not None:
             self.why = f'interrupted by {self.stops.name}'
