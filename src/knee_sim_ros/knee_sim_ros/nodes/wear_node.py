@@ -170,13 +170,11 @@ class WearNode(Node):
             cycle, self._frames[name] = frames[:count], frames[count:]
             times_ns = np.array([frame[0] for frame in cycle], np.int64)
             last_ns = int(times_ns[-1])
-            pressure = np.zeros((count, self._sizes[name]))
-            velocity = np.zeros((count, self._sizes[name], 3))
-            for k, (_, rows, p, v) in enumerate(cycle):
-                pressure[k, rows], velocity[k, rows] = p, v
-            arrays[name] = ((times_ns - times_ns[0]) / 1e9, pressure, velocity)
+            arrays[name] = ((times_ns - times_ns[0]) / 1e9,
+                            np.repeat(np.arange(count), [len(rows) for _, rows, _, _ in cycle]),
+                            *(np.concatenate([frame[k] for frame in cycle]) for k in (1, 2, 3)))
         period = pipeline.make_framer(self.config, metadata).period_ns / 1e9
-        damage = pipeline.cycle_damage(self.joint, arrays, period)
+        damage = pipeline.cycle_damage_of_entries(self.joint, arrays, period)
         self.state = pipeline.apply_step(self.state, damage, pipeline.cycles_per_step(self.config, metadata, self.state.step))
         self._publish_step(last_ns)  # the contact node's next cycle waits for it; a restart before the
         self._save()                 # save redoes this step from the last one, as the contact node replays

@@ -51,6 +51,14 @@ class ContactElements:
         return np.cross(self.centres_mm, self.normals)
 
     @cached_property
+    def resultant_weights(self) -> np.ndarray:
+        """(n, 10) per element: area x normal, area x moment arm, area x centre, area. A frame's
+        pressures p over some elements give force, moment, the centre of pressure's numerator and
+        the total load in one product p @ these rows (contact.pair.summaries)."""
+        a = self.areas_mm2[:, None]
+        return np.hstack([a * self.normals, a * self.moment_arms, a * self.centres_mm, a])
+
+    @cached_property
     def compartment_masks(self) -> dict:
         return {int(code): self.compartment == code for code in np.unique(self.compartment)}
 

@@ -93,15 +93,27 @@ def summarise(elements: ContactElements, pressure: np.ndarray, mask=None) -> Sum
 
 
 def _summarise_rows(elements: ContactElements, pressure: np.ndarray, rows: np.ndarray) -> Summary:
-    p, area_each = pressure[rows], elements.areas_mm2[rows]
-    load = p * area_each
-    force = load @ elements.normals[rows]
-    moment = load @ elements.moment_arms[rows]
-    area = float(area_each.sum())
-    total = float(load.sum())
-    cop = load @ elements.centres_mm[rows] / total if total > 0 else np.full(3, np.nan)
+    return _summary(pressure[rows], elements.resultant_weights[rows])
+
+
+def _summary(p: np.ndarray, weights: np.ndarray) -> Summary:
+    """Summary of loaded elements with pressures p and their rows of ContactElements.resultant_weights:
+    one product gives force, moment, the centre of pressure's sum and the total load."""
+    sums = p @ weights
+    force, moment, total, area = sums[0:3], sums[3:6], float(sums[9]), float(weights[:, 9].sum())
+    cop = sums[6:9] / total if total > 0 else np.full(3, np.nan)
     return Summary(float(np.linalg.norm(force)), force, moment, area,
-                   float(p.max(initial=0.0)), total / area if area > 0 else 0.0, cop, len(rows))
+                   float(p.max(initial=0.0)), total / area if area > 0 else 0.0, cop, len(p))
+
+
+def summaries(elements: ContactElements, pressure: np.ndarray) -> tuple[Summary, dict]:
+    """The whole surface's Summary and each compartment's, from its loaded elements gathered once."""
+    loaded = np.flatnonzero(pressure > 0)
+    p, weights = pressure[loaded], elements.resultant_weights[loaded]
+    present = [(code, name) for code, name in COMPARTMENT_NAMES.items() if code in elements.compartment_masks]
+    codes = elements.compartment[loaded] if present else None
+    compartments = {name: _summary(p[codes == code], weights[codes == code]) for code, name in present}
+    return _summary(p, weights), compartments
 
 
 class ContactPair:
@@ -142,8 +154,8 @@ class ContactPair:
     def nearby(self) -> Nearby:
         """The cull of elements that cannot reach the target (bounded rays only), built on first use."""
         if getattr(self, '_nearby', None) is None:
-            self._nearby = Nearby(self.elements.centres_mm, np.asarray(self.target.mesh.triangles, float),
-                                  self.max_proximity_mm)
+            self._nearby = Nearby(self.elements.centres_mm, self.elements.normals,
+                                  np.asarray(self.target.mesh.triangles, float), self.max_proximity_mm)
         return self._nearby
 
     # ------------------------------------------------------------ kinematic mode
@@ -179,10 +191,7 @@ class ContactPair:
         """rows: the elements h and delta hold (default: all); the others are clear of the target."""
         e = self.elements
         d = found.interpenetration_mm if rows is None else found.interpenetration_mm[rows]
-        loaded = np.flatnonzero(p > 0)
-        summary = _summarise_rows(e, p, loaded)
-        compartments = {name: _summarise_rows(e, p, loaded[e.compartment_masks[code][loaded]])
-                        for code, name in COMPARTMENT_NAMES.items() if code in e.compartment_masks}
+        summary, compartments = summaries(e, p)
         return FrameResult(pose, p, found.interpenetration_mm, found.target_face, found.target_points_mm.T,
                            summary, compartments,
                            int(saturated(self.law, d, h, delta).sum()), iterations,

@@ -27,6 +27,7 @@ class RayEngine:
         # plain arrays, not trimesh's tracked ones: each view of those runs Python code
         self._v0 = np.array(mesh.triangles[:, 0, :], float)
         self._normals = np.array(mesh.face_normals, float)
+        self.face_normals = self._normals                               # (faces, 3)
         self.normal_columns = np.ascontiguousarray(self._normals.T)     # (3, faces)
         self.plane_offsets = dot_rows(self._v0, self._normals)          # each triangle's plane: n . x = offset
 
@@ -44,6 +45,10 @@ class RayEngine:
             t = self.hit_distance(face[hit], origins[hit], cos)
             face[np.flatnonzero(hit)[t > far]] = -1
         return face
+
+    def first_face_rows(self, origins: np.ndarray, directions: np.ndarray, far: float) -> np.ndarray:
+        """first_face of rays given as (k, 3) rows, hits beyond `far` along the ray misses."""
+        return self.first_face_columns(origins.T, directions.T, far)
 
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(face index or -1, distance along the direction) of each ray's first hit."""
@@ -98,6 +103,17 @@ class EmbreeEngine(RayEngine):
         rows_directions.T[...] = directions
         if far is None:
             return self._scene.run(rows_origins, rows_directions)
+        return self._scene.run(rows_origins, rows_directions, dists=np.full(k, far, np.float32))
+
+
+    def first_face_rows(self, origins, directions, far):
+        """Embree's float32 rows straight from float64 rows, one pass each; far: Embree's tfar."""
+        k = len(origins)
+        if k == 0:
+            return np.zeros(0, dtype=np.int32)
+        rows_origins, rows_directions = np.empty((k, 3), np.float32), np.empty((k, 3), np.float32)
+        np.subtract(origins, self._shift, out=rows_origins, casting='unsafe')
+        rows_directions[...] = directions
         return self._scene.run(rows_origins, rows_directions, dists=np.full(k, far, np.float32))
 
 
@@ -229,24 +245,25 @@ def probe_nearest(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine
     centre along -normal and stopped at max_mm; misses (and gaps) have no target.
 
     rows: cast only these elements (contact.nearby: the others cannot reach the target); the
-    rest are misses. The ray arrays hold the rows' rays (a bounded ray predicts nothing later)."""
+    rest are misses. The ray arrays hold the rows' rays (a bounded ray predicts nothing later).
+    The rays are worked on as (k, 3) rows, the layout Embree reads, and only the hits' as more:
+    a natural knee's frame casts some 23,000 rays, of which a third hit."""
     n = len(normals)
     rows = np.arange(n) if rows is None else rows
-    directions = -(target_pose[:3, :3].T @ normals[rows].T)
-    origins = into_frame_matrix(target_pose).T @ homogeneous(centres_mm[rows]).T
-    found = Probe(np.full(n, -np.inf), np.full(n, -1, dtype=np.int64), np.full((3, n), np.nan),
-                  np.full((3, n), np.nan), origins, directions)
-    face = engine.first_face_columns(origins, directions, max_mm)
+    rotation = target_pose[:3, :3]
+    origins = (centres_mm[rows] - target_pose[:3, 3]) @ rotation    # the target's frame
+    directions = normals[rows] @ -rotation
+    face = engine.first_face_rows(origins, directions, max_mm)
     hit = np.flatnonzero(face >= 0)
     faces = face[hit]
-    m = engine.normal_columns[:, faces]
-    ray, start = directions[:, hit], origins[:, hit]
-    t = (engine.plane_offsets[faces] - dot_columns(start, m)) / dot_columns(m, ray)
+    m, ray, start = engine.face_normals[faces], directions[hit], origins[hit]
+    t = (engine.plane_offsets[faces] - dot_rows(start, m)) / dot_rows(m, ray)
     keep = (t > 0) & (t < max_mm)
-    hit, faces, m, ray, start, t = hit[keep], faces[keep], m[:, keep], ray[:, keep], start[:, keep], t[keep]
+    hit, faces, m, ray, start, t = hit[keep], faces[keep], m[keep], ray[keep], start[keep], t[keep]
     hit = rows[hit]
-    found.interpenetration_mm[hit] = t
-    found.target_face[hit] = faces
-    found.target_points_mm[:, hit] = start + t * ray
-    found.target_normals_local[:, hit] = m
-    return found
+    points, target_normals = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
+    points[hit] = start + t[:, None] * ray
+    target_normals[hit] = m
+    depth, target_face = np.full(n, -np.inf), np.full(n, -1, dtype=np.int64)
+    depth[hit], target_face[hit] = t, faces
+    return Probe(depth, target_face, points.T, target_normals.T, origins.T, directions.T)

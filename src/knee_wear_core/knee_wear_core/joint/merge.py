@@ -8,28 +8,31 @@ surface's elements, or over those a pair loads.
 import numpy as np
 
 from ..contact.elements import ContactElements
-from ..contact.pair import FrameResult, _summarise_rows
-from ..geometry.surfaces import COMPARTMENT_NAMES
+from ..contact.pair import FrameResult, summaries
 from ..wear.sliding_velocity import sliding_velocity_at
 
 
-def merged_result(elements: ContactElements, parts: list[FrameResult]) -> FrameResult:
+def merged_result(elements: ContactElements, parts: list[FrameResult], points: bool = True) -> FrameResult:
     """The pairs' FrameResults `parts` on one surface's elements as one (the first gives the pose,
-    target face, iterations and free DOFs)."""
+    target face, iterations and free DOFs). points: merge the opposing points too (False: None,
+    where the velocity is taken from the parts and the points are not kept)."""
     p = sum(r.pressure_mpa for r in parts)
+    points = _hardest_points(parts) if points else None
+    summary, compartments = summaries(elements, p)
+    first = parts[0]
+    return FrameResult(first.pose, p, np.maximum.reduce([r.interpenetration_mm for r in parts]),
+                       first.target_face, points, summary, compartments,
+                       sum(r.saturated_elements for r in parts), first.iterations, first.free_dofs,
+                       first.load_axis)
+
+
+def _hardest_points(parts: list[FrameResult]) -> np.ndarray:
     points, best = np.array(parts[0].target_points_mm), parts[0].pressure_mpa
     for part in parts[1:]:
         harder = part.pressure_mpa > best   # ties stay with the earlier pair
         points[harder] = part.target_points_mm[harder]
         best = np.maximum(best, part.pressure_mpa)
-    loaded = np.flatnonzero(p > 0)
-    compartments = {name: _summarise_rows(elements, p, loaded[elements.compartment_masks[code][loaded]])
-                    for code, name in COMPARTMENT_NAMES.items() if code in elements.compartment_masks}
-    first = parts[0]
-    return FrameResult(first.pose, p, np.maximum.reduce([r.interpenetration_mm for r in parts]),
-                       first.target_face, points, _summarise_rows(elements, p, loaded), compartments,
-                       sum(r.saturated_elements for r in parts), first.iterations, first.free_dofs,
-                       first.load_axis)
+    return points
 
 
 def merged_velocity(parts: list[FrameResult], rates: list[np.ndarray], normals: np.ndarray,

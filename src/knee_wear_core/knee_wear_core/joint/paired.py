@@ -139,7 +139,7 @@ class PairedJoint:
             rows = []
             for j, i in enumerate(frames):
                 parts = [per_side[k][j] for k in mine]
-                result = parts[0] if len(parts) == 1 else merged_result(surface.elements, parts)
+                result = parts[0] if len(parts) == 1 else merged_result(surface.elements, parts, points=rates is None)
                 if rates is not None:
                     result.sliding_velocity_mm_s = merged_velocity(parts, [rates[k][i] for k in mine],
                                                                    surface.elements.normals, result.pressure_mpa)

@@ -44,6 +44,33 @@ class CycleDamage:
     name: str = 'cycle'
 
 
+@dataclass
+class LoadedEntries:
+    """One cycle of contact on one surface as its loaded (frame, element) entries only, in frame
+    order and, within a frame, by element (what the element clouds carry: the wear node keeps
+    them so, never filling (frames, elements) arrays that are 95 % zeros)."""
+
+    times_s: np.ndarray          # (F,)
+    frame: np.ndarray            # (m,) frame of each entry
+    element: np.ndarray          # (m,) element of each entry
+    pressure_mpa: np.ndarray     # (m,)
+    sliding_velocity_mm_s: np.ndarray   # (m, 3)
+    period_s: float | None = None
+
+    @classmethod
+    def from_dense(cls, times_s, pressure_mpa: np.ndarray, velocity_mm_s: np.ndarray, period_s=None) -> 'LoadedEntries':
+        frame, element = np.nonzero(pressure_mpa > 0)
+        return cls(np.asarray(times_s, float), frame, element, pressure_mpa[frame, element],
+                   np.asarray(velocity_mm_s)[frame, element], period_s)
+
+    def dense(self, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """(pressure (F, n), sliding velocity (F, n, 3)): what the cross-shear law reads."""
+        pressure, velocity = np.zeros((len(self.times_s), count)), np.zeros((len(self.times_s), count, 3))
+        pressure[self.frame, self.element] = self.pressure_mpa
+        velocity[self.frame, self.element] = self.sliding_velocity_mm_s
+        return pressure, velocity
+
+
 def accumulate_surface(surface: WearSurface, frames: SurfaceFrames, velocity_mm_s=None) -> SurfaceCycleDamage:
     """Archard and creep loading of one surface over one cycle of frames.
 
@@ -54,19 +81,37 @@ def accumulate_surface(surface: WearSurface, frames: SurfaceFrames, velocity_mm_
     count = len(surface.elements)
     require(pressure.shape[1] == count,
             f'surface {surface.name}: {pressure.shape[1]} pressures per frame for {count} elements')
-    check_wear_factor(surface.wear_factor, surface.name)
-    durations = frame_durations_s(frames.times_s, frames.period_s)
-    loaded = pressure > 0
     if velocity_mm_s is None:
         velocity_mm_s = frames.sliding_velocity_mm_s
     if velocity_mm_s is None:
         velocity_mm_s = sliding_velocity(frames.times_s, frames.poses, frames.target_points_mm,
-                                         surface.elements.normals, frames.period_s, where=loaded)
-    frame, element = np.nonzero(loaded)
-    p, dt = pressure[frame, element], durations[frame]
-    speed = np.linalg.norm(np.asarray(velocity_mm_s)[frame, element], axis=-1)
+                                         surface.elements.normals, frames.period_s, where=pressure > 0)
+    entries = LoadedEntries.from_dense(frames.times_s, pressure, velocity_mm_s, frames.period_s)
+    return accumulate_entries(surface, entries, dense=(pressure, velocity_mm_s))
+
+
+def accumulate_entries(surface: WearSurface, entries: LoadedEntries, dense=None) -> SurfaceCycleDamage:
+    """accumulate_surface from the loaded entries (dense: the (pressure, velocity) arrays they
+    came from, if at hand, for a cross-shear law)."""
+    count = len(surface.elements)
+    p, frame, element, velocity = entries.pressure_mpa, entries.frame, entries.element, entries.sliding_velocity_mm_s
+    bad = ~np.isfinite(p) | (p < 0)
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(f'surface {surface.name}: pressure at frame {int(frame[i])}, element {int(element[i])} '
+                         f'is {float(p[i])!r} MPa; pressures must be finite and >= 0 ({int(bad.sum())} bad values)')
+    require(len(element) == 0 or (0 <= element.min() and element.max() < count),
+            f'surface {surface.name}: an element index outside 0..{count - 1}')
+    if not np.all(p > 0):   # an entry at zero pressure carries no load: it neither wears nor creeps
+        keep = p > 0
+        p, frame, element, velocity = p[keep], frame[keep], element[keep], velocity[keep]
+    check_wear_factor(surface.wear_factor, surface.name)
+    durations = frame_durations_s(entries.times_s, entries.period_s)
+    dt = durations[frame]
+    speed = np.linalg.norm(velocity, axis=-1)
     k = surface.wear_factor
     if surface.wear_law is not None:
+        pressure, velocity_mm_s = dense if dense is not None else entries.dense(count)
         shear = crossing(pressure, velocity_mm_s, durations, surface.elements.normals,
                          surface.pair.casting.medial_direction).cross_shear
         k = surface.wear_law.wear_factor(surface.wear_factor, shear, pressure)[frame, element]
@@ -75,18 +120,21 @@ def accumulate_surface(surface: WearSurface, frames: SurfaceFrames, velocity_mm_
 
     def per_element(values):
         return np.bincount(element, weights=values, minlength=count)
+    peak = np.zeros(count)
+    np.maximum.at(peak, element, p)
     return SurfaceCycleDamage(per_element(k * p * distance_m), per_element(p * minutes), per_element(minutes),
-                              per_element(distance_m), pressure.max(axis=0))
+                              per_element(distance_m), peak)
 
 
-def accumulate_cycle(surfaces: list[WearSurface], frames: dict[str, SurfaceFrames], name: str = 'cycle',
+def accumulate_cycle(surfaces: list[WearSurface], frames: dict, name: str = 'cycle',
                      velocities: dict | None = None) -> CycleDamage:
-    """CycleDamage of every wearing surface from its frames (and optionally precomputed velocities)."""
+    """CycleDamage of every wearing surface from its frames, SurfaceFrames (and optionally
+    precomputed velocities) or LoadedEntries."""
     velocities = velocities or {}
     missing = [s.name for s in surfaces if s.name not in frames]
     require(not missing, f'no contact frames for surface(s) {missing}')
-    return CycleDamage({s.name: accumulate_surface(s, frames[s.name], velocities.get(s.name)) for s in surfaces},
-                       name)
+    return CycleDamage({s.name: accumulate_entries(s, frames[s.name]) if isinstance(frames[s.name], LoadedEntries)
+                        else accumulate_surface(s, frames[s.name], velocities.get(s.name)) for s in surfaces}, name)
 
 
 def mix(damages: list[CycleDamage], fractions) -> CycleDamage:

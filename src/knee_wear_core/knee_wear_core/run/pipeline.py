@@ -23,7 +23,7 @@ from ..wear.sliding_velocity import sliding_velocity
 from .parallel import DEFAULT_WORKERS, MAX_WORKERS
 from . import experiment as experiments
 from .experiment import Preset  # noqa: F401 (the pipeline's name for it)
-from ..joint.simulation import CycleDamage, WearState, accumulate_cycle, apply_step, initial_state  # noqa: F401
+from ..joint.simulation import CycleDamage, LoadedEntries, WearState, accumulate_cycle, apply_step, initial_state  # noqa: F401
 from ..joint.schedule import DEFAULT_FIRST_STEP_CYCLES, DEFAULT_SCHEDULE, check_schedule, cycles_of_step
 from ..geometry.transforms import invert
 from ..wear.worn import DEFAULT_THRESHOLD_MM, surface_report
@@ -315,6 +315,13 @@ def cycle_damage(joint: Joint, arrays: dict[str, tuple], period: float) -> Cycle
                                      None, period)
         velocities[name] = np.asarray(velocity, float)
     return accumulate_cycle(joint.surfaces, frames, velocities=velocities)
+
+
+def cycle_damage_of_entries(joint: Joint, entries: dict[str, tuple], period: float) -> CycleDamage:
+    """cycle_damage from per-surface (times_s, frame, element, pressure_mpa, sliding_velocity_mm_s)
+    of the loaded entries alone, as the wear node keeps the element clouds: the same numbers."""
+    return accumulate_cycle(joint.surfaces, {name: LoadedEntries(np.asarray(times_s, float), *arrays, period)
+                                             for name, (times_s, *arrays) in entries.items()})
 
 
 def set_state(joint: Joint, state: WearState) -> None:
