@@ -49,11 +49,18 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
     damage = {s.name: (np.linspace(0, 0.05, len(s.elements)), np.full(len(s.elements), 0.01)) for s in joint.surfaces}
     joint.set_damage(damage)  # the workers must solve on the caller's damage, not their own
     mine, theirs = joint.copy(), joint.copy()
-    # twice each: the second cycle's segments begin where the first cycle's solved (Joint.segment_starts)
-    here = [pipeline.contact_cycle(mine, cycle) for _ in range(2)][-1]
-    there = [pipeline.contact_cycle(theirs, cycle, pool) for _ in range(2)][-1]
-    assert_same(joint, here, there)
-    assert len(leftover_files()) == 1  # the next cycle's file, made ahead (ContactPool._make_spare)
+    # several cycles each: a cycle's segments begin where the last cycle's solved (Joint.segment_starts)
+    here = [pipeline.contact_cycle(mine, cycle) for _ in range(4)]
+    before = set(leftover_files())
+    there = [pipeline.contact_cycle(theirs, cycle, pool) for _ in range(3)]   # each cycle's arrays held
+    made = set(leftover_files()) - before
+    assert len(made) == 3   # so no file was reused: each cycle has its own
+    for mine_, theirs_ in zip(here, there):
+        assert_same(joint, mine_, theirs_)   # the later cycles wrote into none of the earlier ones' files
+    del there, theirs_
+    last = pipeline.contact_cycle(theirs, cycle, pool)   # the cycles' arrays let go: a file is reused
+    assert set(leftover_files()) - before == made
+    assert_same(joint, here[-1], last)
 
 
 def assert_same(joint, here, there, fields=slab.PER_ELEMENT):
@@ -94,14 +101,14 @@ def test_a_natural_knee_cycle_on_the_pool_equals_in_process_bit_for_bit():
     joint.set_damage({s.name: (np.linspace(0, 0.05, len(s.elements)), np.full(len(s.elements), 0.01))
                       for s in joint.surfaces})
     here = pipeline.contact_cycle(joint.copy(), cycle)
-    before = leftover_files()   # the module's pool's
+    before = set(leftover_files())   # the module's pool's
     pool = ContactPool(2, joint.recipe)
     try:
         there = pipeline.contact_cycle(joint.copy(), cycle, pool)
         assert_same(joint, here, there, joint.per_element)
     finally:
         pool.close()
-    assert leftover_files() == before
+    assert set(leftover_files()) == before
     assert all(r.target_points_mm is None for c in (here, there) for r in c['femur'].results)   # not kept
     femur = there['femur'].sliding_velocity_mm_s
     assert not femur.flags.owndata and np.abs(femur).max() > 0   # the file's block, computed in the workers
@@ -112,36 +119,44 @@ def leftover_files():
     return list(Path(slab._TMPFS if Path(slab._TMPFS).is_dir() else tempfile.gettempdir()).glob(f'knee-sim-cycle-{os.getpid()}-*'))
 
 
-def test_without_room_for_the_shared_file_the_results_travel_pickled_and_agree(pool, monkeypatch):
+def test_without_room_for_the_shared_file_the_results_travel_pickled_and_agree(monkeypatch):
     config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 16})
     joint = pipeline.build_joint(config)
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
-    shared = pipeline.contact_cycle(joint.copy(), cycle, pool)
-    monkeypatch.setattr(slab, 'create', lambda *layout: None)  # what a full tmpfs gives
-    pipeline.contact_cycle(joint.copy(), cycle, pool)  # on the file made ahead; the next has none
-    pickled = pipeline.contact_cycle(joint.copy(), cycle, pool)
+    before = set(leftover_files())
+    pool = ContactPool(1)   # files of its own, none free for reuse
+    try:
+        shared = pipeline.contact_cycle(joint.copy(), cycle, pool)
+        monkeypatch.setattr(slab, 'create', lambda *layout: None)  # what a full tmpfs gives
+        second = pipeline.contact_cycle(joint.copy(), cycle, pool)  # on the file made ahead; the next has none
+        pickled = pipeline.contact_cycle(joint.copy(), cycle, pool)   # and both files' arrays are held
+    finally:
+        pool.close()
     assert pickled[joint.primary.name].frames.pressure_mpa.flags.owndata   # stacked from pickled rows
     assert not shared[joint.primary.name].frames.pressure_mpa.flags.owndata
-    assert not leftover_files()
+    assert not second[joint.primary.name].frames.pressure_mpa.flags.owndata
+    assert set(leftover_files()) == before
     for mine, theirs in zip(shared[joint.primary.name].results, pickled[joint.primary.name].results):
         for field in slab.PER_ELEMENT:
             assert np.array_equal(getattr(mine, field), getattr(theirs, field), equal_nan=True), field
 
 
 def test_a_cycle_begun_and_never_finished_leaves_no_file():
+    before = set(leftover_files())   # the module's pool keeps its files for reuse
     config = pipeline.PipelineConfig.from_mapping({'pose_source': 'actuators', 'grid_per_compartment': 8})
     joint = pipeline.build_joint(config)
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
     pool = ContactPool(1, joint.recipe)
     pool.submit_cycle(joint, cycle)  # never finished: the command was stopped
-    assert len(leftover_files()) == 2  # its file and the next cycle's, made ahead
+    assert len(set(leftover_files()) - before) == 2  # its file and the next cycle's, made ahead
     pool.close()
-    assert not leftover_files()
+    assert set(leftover_files()) == before
 
 
 def test_a_worker_s_error_is_raised_by_finish_and_the_pool_serves_on():
     """A cycle the solve refuses (the femur a metre away: no element faces it) raises the workers'
     InputError where the cycle is finished, with its message; the next cycle is solved."""
+    before = set(leftover_files())   # the module's pool keeps its files for reuse
     from dataclasses import replace
 
     from knee_wear_core.errors import InputError
@@ -161,7 +176,7 @@ def test_a_worker_s_error_is_raised_by_finish_and_the_pool_serves_on():
             pool.submit_cycle(joint, cycle)
     finally:
         pool.close()
-    assert not leftover_files()
+    assert set(leftover_files()) == before
 
 
 def small_cycle():
@@ -170,6 +185,7 @@ def small_cycle():
 
 
 def test_a_worker_killed_mid_cycle_is_replaced_and_its_segments_solved_again_bit_for_bit():
+    before = set(leftover_files())   # the module's pool keeps its files for reuse
     joint, cycle = small_cycle()
     here = pipeline.contact_cycle(joint.copy(), cycle)
     pool = ContactPool(2, joint.recipe)
@@ -185,10 +201,11 @@ def test_a_worker_killed_mid_cycle_is_replaced_and_its_segments_solved_again_bit
     finally:
         pool.close()
     assert not any(p.is_alive() for p in pool._processes)
-    assert not leftover_files()
+    assert set(leftover_files()) == before
 
 
 def test_a_worker_whose_replacements_die_too_stops_the_cycle_by_name(monkeypatch):
+    before = set(leftover_files())   # the module's pool keeps its files for reuse
     import time
     joint, cycle = small_cycle()
     pool = ContactPool(1, joint.recipe)  # (with two, the live one solves what the dead one left)
@@ -206,7 +223,7 @@ def test_a_worker_whose_replacements_die_too_stops_the_cycle_by_name(monkeypatch
     pool.close()
     assert time.monotonic() - start < 10
     assert not any(p.is_alive() for p in pool._processes)
-    assert not leftover_files()
+    assert set(leftover_files()) == before
 
 
 def test_a_worker_dead_between_cycles_is_replaced_before_the_next():

@@ -72,6 +72,7 @@ class ContactPool:
         self._warmed = False
         self._slabs = set()      # the files of cycles being solved
         self._spare = None       # (layout key, slab.create's result) made ahead for the next cycle
+        self._files, self._made = None, {}   # slab.CycleFiles: the files back from their cycles; files made per layout
         self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
         # the segments of the cycle in flight claimed so far; made spawn-ready, since a replacement
         # worker is spawned if this process has threads by then (a fork context's lock cannot be sent)
@@ -144,32 +145,49 @@ class ContactPool:
         starts = joint.segment_starts(cycle)
         self._cycle = (joint.recipe, cycle, starts, damage, spec)
         self._hand_out(parts)
-        self._make_spare(key)  # while the workers solve: reserving the file zeroes 25 MB
+        if self._made.get(key, 0) < 2:
+            self._make_spare(key)  # while the workers solve: reserving a file zeroes it (190 MB a natural knee's cycle)
 
         def finish():
+            nonlocal shared
             try:
                 done = self._collect(parts)
-            finally:
+            except BaseException:
                 if spec is not None:
                     slab.release(spec)
                     self._slabs.discard(spec)
+                raise
             if spec is None:
                 return joint.assemble(cycle, done)
-            return joint.assemble(cycle, done, slab.read_rows(spec, shared[1], parts, done))
+            rows = slab.read_rows(spec, shared[1], parts, done)
+            self._slabs.discard(spec)
+            self._cycle_files().give_back(key, shared)  # the next cycles reuse it once its arrays are let go
+            shared = None   # only the arrays hold it now
+            return joint.assemble(cycle, done, rows)
         return finish
 
     def _take_spare(self, key):
-        """The file made ahead for a cycle of this layout, or a new one (slab.create)."""
-        from . import slab
+        """The file made ahead for a cycle of this layout, or one back from an earlier cycle and
+        free, or a new one (slab.create)."""
         spare, self._spare = self._spare, None
         if spare is not None and spare[0] == key:
             return spare[1]
         _discard(spare)
-        return slab.create(key[0], dict(key[1]), dict(key[2]))
+        return self._cycle_files().take(key, lambda: self._create(key))
 
     def _make_spare(self, key) -> None:
+        self._spare = (key, self._create(key))
+
+    def _create(self, key):
         from . import slab
-        self._spare = (key, slab.create(key[0], dict(key[1]), dict(key[2])))
+        self._made[key] = self._made.get(key, 0) + 1
+        return slab.create(key[0], dict(key[1]), dict(key[2]))
+
+    def _cycle_files(self):
+        if self._files is None:
+            from . import slab
+            self._files = slab.CycleFiles()
+        return self._files
 
     def _hand_out(self, parts: list) -> None:
         """The cycle's segments `parts` to every worker, which claim them one by one."""
@@ -236,6 +254,8 @@ class ContactPool:
             slab.release(spec)
         _discard(self._spare)
         self._spare = None
+        if self._files is not None:
+            self._files.close()
         for connection, process in zip(self._connections, self._processes):
             if self._pending.get(connection):
                 process.kill()   # it ignores SIGTERM (_ignore_stop_signals)

@@ -11,7 +11,9 @@ mapping lives as long as any result array does.
 """
 import mmap
 import os
+import sys
 import tempfile
+import uuid
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +45,7 @@ class SlabSpec:
     size: int
     blocks: tuple
     damage: tuple = ()   # per surface and DAMAGE field, its (elements,) block
+    token: str = ''      # this file's own: a path may be used again once unlinked
 
     def views(self, buffer) -> dict:
         return _views(self.blocks, buffer)
@@ -68,7 +71,7 @@ def layout(path: str, frames: int, elements: dict[str, int], fields: dict | None
             add(blocks, surface, field, (frames, count, *tail), dtype)
         for field in DAMAGE:
             add(damage, surface, field, (count,), '<f8')
-    return SlabSpec(path, max(offset, 1), tuple(blocks), tuple(damage))
+    return SlabSpec(path, max(offset, 1), tuple(blocks), tuple(damage), uuid.uuid4().hex)
 
 
 def write_damage(spec: SlabSpec, mapping: mmap.mmap, damage: dict[str, tuple]) -> None:
@@ -109,22 +112,42 @@ def create(frames: int, elements: dict[str, int], fields: dict | None = None) ->
         os.close(fd)
 
 
+class Mapped:
+    """A worker's mappings of the cycle files it has written into, kept while the parent reuses
+    the files (CycleFiles): mapping one anew each segment faulted in its pages again, some
+    47,000 a natural knee's cycle."""
+
+    KEPT = 4
+
+    def __init__(self):
+        self._open = {}
+
+    def get(self, spec: SlabSpec) -> mmap.mmap:
+        mapping = self._open.pop(spec.token, None)
+        if mapping is None:
+            fd = os.open(spec.path, os.O_RDWR)
+            try:
+                mapping = mmap.mmap(fd, spec.size)
+            finally:
+                os.close(fd)
+        self._open[spec.token] = mapping   # most recently used last
+        while len(self._open) > self.KEPT:
+            self._open.pop(next(iter(self._open))).close()
+        return mapping
+
+
+_MAPPED = Mapped()
+
+
 def write_rows(spec: SlabSpec, rows: range, results: dict[str, list]) -> None:
     """Worker side: put each result's per-element arrays at its frame's row, and drop them from
     the result (it travels back without them). An array of another dtype or shape stays put."""
-    fd = os.open(spec.path, os.O_RDWR)
-    try:
-        mapping = mmap.mmap(fd, spec.size)
-    finally:
-        os.close(fd)
-    for (surface, field), view in spec.views(mapping).items():
+    for (surface, field), view in spec.views(_MAPPED.get(spec)).items():
         for row, result in zip(rows, results[surface]):
             value = getattr(result, field)
             if isinstance(value, np.ndarray) and value.dtype == view.dtype and value.shape == view.shape[1:]:
                 view[row] = value
                 setattr(result, field, None)
-    view = None  # no array may still use the mapping when it closes
-    mapping.close()
 
 
 def read_rows(spec: SlabSpec, mapping: mmap.mmap, parts: list[range], done: list[dict]) -> dict:
@@ -143,6 +166,45 @@ def read_rows(spec: SlabSpec, mapping: mmap.mmap, parts: list[range], done: list
         if every and sum(len(rows) for rows in parts) == len(view):
             whole.setdefault(surface, {})[field] = view
     return whole
+
+
+class CycleFiles:
+    """The parent's cycle files, reused: a file whose cycle is back and whose arrays nobody holds
+    any more takes the next cycle of its layout. Reserving a new one zeroed its pages, 0.15 s of
+    kernel time a natural-knee cycle (190 MB) in the process that takes in the streams; the
+    workers write every row of every field a cycle uses (read_rows gives back only those), so
+    what a reused file held before is never read."""
+
+    KEPT = 3
+
+    def __init__(self):
+        self._idle = []   # [key, spec, mapping] of files whose cycle is back
+
+    def take(self, key, create) -> tuple[SlabSpec, mmap.mmap] | None:
+        """A free file of this layout key, else create()'s."""
+        for entry in self._idle:
+            if entry[0] == key and _unused(entry[2]):
+                self._idle.remove(entry)
+                return entry[1], entry[2]
+        return create()
+
+    def give_back(self, key, shared) -> None:
+        """A cycle's file once its results are assembled (its arrays may still be in use)."""
+        self._idle.append([key, *shared])
+        while len(self._idle) > self.KEPT:
+            _, spec, _ = self._idle.pop(0)
+            release(spec)   # its memory goes with the last array of it
+
+    def close(self) -> None:
+        for _, spec, _ in self._idle:
+            release(spec)
+        self._idle = []
+
+
+def _unused(mapping: mmap.mmap) -> bool:
+    """No array maps it: each of its views holds the mapping (the list entry, this call's argument
+    and getrefcount's own are the rest)."""
+    return sys.getrefcount(mapping) <= 3
 
 
 def release(spec: SlabSpec) -> None:
