@@ -108,3 +108,28 @@ def test_a_pressure_map_scores_as_its_per_compartment_summary(tmp_path):
             expected = from_summary[quantity][key]
             assert from_map[quantity][key] == (None if expected is None else pytest.approx(expected, rel=1e-9))
     assert from_map['cop_distance']['mean_mm'] == pytest.approx(5.0, rel=1e-9)
+
+
+def test_a_pressure_map_of_float32_cells_and_an_integer_compartment_is_read_as_sent():
+    """A sensor's own layout: big-endian, float32 cells, float64 pressure, a uint8 compartment, a gap."""
+    from types import SimpleNamespace
+
+    from knee_wear_core.errors import InputError
+    from knee_wear_core.studies import series
+    layout = {'x': ('>f4', 0, 7), 'y': ('>f4', 4, 7), 'z': ('>f4', 8, 7), 'pressure': ('>f8', 16, 8),
+              'area': ('>f4', 24, 7), 'compartment': ('u1', 28, 2)}
+    point = np.dtype({'names': list(layout), 'formats': [v[0] for v in layout.values()],
+                      'offsets': [v[1] for v in layout.values()], 'itemsize': 32})
+    cells = np.zeros(3, point)
+    for name, values in {'x': [0.5, 1.0, -2.0], 'y': [0.25, 0, 0], 'z': [0, 0, 9e-3], 'pressure': [2e6, 3e6, 0.0],
+                         'area': [1e-5, 2e-5, 4e-5], 'compartment': [0, 1, 1]}.items():
+        cells[name] = values
+    fields = [SimpleNamespace(name=n, offset=v[1], datatype=v[2], count=1) for n, v in layout.items()]
+    msg = SimpleNamespace(fields=fields, width=3, height=1, point_step=32, is_bigendian=True, data=cells.tobytes())
+    got = series.cloud_columns('/knee_sim/measured/patella/pressure', msg)
+    for name in layout:
+        assert got[name].dtype == np.float64
+        np.testing.assert_array_equal(got[name], cells[name].astype(float), err_msg=name)
+    fields[3].datatype = 11
+    with pytest.raises(InputError, match="/knee_sim/measured/patella/pressure: field 'pressure' has datatype 11"):
+        series.cloud_columns('/knee_sim/measured/patella/pressure', msg)

@@ -34,17 +34,152 @@ def test_marker_round_trips_with_every_other_field_kept(count, frame):
                                   colours)
 
 
-def test_cloud_round_trips_through_rclpy_as_conversions_cloud_builds_it():
+def _layouts():
+    """The element and damage clouds' layouts, one all float64 and one of every PointField datatype."""
+    from knee_sim_ros.nodes.contact_node import ELEMENT_POINT
+    from knee_sim_ros.nodes.wear_node import DAMAGE_POINT
+    from knee_wear_core.bagio import clouds
+    every = clouds.packed([(f'f{d}', d) for d in (clouds.FLOAT64, clouds.INT8, clouds.UINT8, clouds.INT16,
+                                                  clouds.UINT16, clouds.INT32, clouds.UINT32, clouds.FLOAT32)])
+    return [ELEMENT_POINT, DAMAGE_POINT, clouds.packed([(n, clouds.FLOAT64) for n in ('x', 'pressure')]), every]
+
+
+def _columns(point, count, rng):
+    """Random values each exactly representable in its field's type."""
+    out = {}
+    for name in point.names:
+        dtype = point.fields[name][0]
+        if dtype.kind == 'f':
+            out[name] = rng.normal(size=count).astype(dtype)
+        else:
+            info = np.iinfo(dtype)
+            out[name] = rng.integers(info.min, info.max, count, endpoint=True, dtype=dtype.newbyteorder('='))
+    return out
+
+
+@pytest.mark.parametrize('layout', range(4), ids=['elements', 'damage', 'float64', 'every_datatype'])
+def test_cloud_round_trips_through_rclpy_as_conversions_cloud_builds_it(layout):
     from sensor_msgs.msg import PointCloud2
 
-    from knee_sim_ros.messages.conversions import cloud
-    from knee_sim_ros.messages.fast_cdr import cloud_cdr
+    from knee_sim_ros.messages.conversions import cloud, cloud_fields
+    from knee_sim_ros.messages.fast_cdr import RawCloud, cloud_cdr
+    from knee_wear_core.bagio import clouds
+    point = _layouts()[layout]
     rng = np.random.default_rng(3)
     for frame, count in [('tibial_insert', 0), ('patella', 1), ('ab', 57)]:
-        fields = {name: rng.random(count) for name in ('x', 'y', 'z', 'pressure', 'index')}
-        built = cloud_cdr(frame, 1_234_567_891_234, list(fields), np.column_stack(list(fields.values())) if count
-                          else np.zeros((0, len(fields))))
-        assert deserialize_message(built, PointCloud2) == cloud(frame, 1_234_567_891_234, fields)
+        fields = _columns(point, count, rng)
+        built = cloud_cdr(frame, 1_234_567_891_234, clouds.records(fields, point))
+        back = deserialize_message(built, PointCloud2)
+        assert back == cloud(frame, 1_234_567_891_234, fields, point)
+        assert back.point_step == point.itemsize == sum(point.fields[n][0].itemsize for n in point.names)
+        for got in (cloud_fields(back), cloud_fields(RawCloud(built))):
+            assert list(got) == list(point.names)
+            for name, values in fields.items():
+                assert got[name].dtype == values.dtype, name
+                np.testing.assert_array_equal(got[name], values)
+
+
+def test_element_and_damage_points_carry_each_field_at_its_precision():
+    """88 bytes a loaded element before (eleven float64), 60 now; the float64 fields 8-byte aligned."""
+    from knee_sim_ros.nodes.contact_node import ELEMENT_POINT
+    from knee_sim_ros.nodes.wear_node import DAMAGE_POINT
+    from knee_wear_core.bagio.clouds import FLOAT32, FLOAT64, UINT32, point_fields
+    assert ELEMENT_POINT.itemsize == 60 and DAMAGE_POINT.itemsize == 40
+    types = {name: datatype for name, _, datatype in point_fields(ELEMENT_POINT) + point_fields(DAMAGE_POINT)}
+    for name in ('pressure', 'sliding_velocity_x', 'sliding_velocity_y', 'sliding_velocity_z', 'wear_depth',
+                 'creep', 'damage'):
+        assert types[name] == FLOAT64, name
+    assert [types[n] for n in ('index', 'cycle', 'step')] == [UINT32] * 3
+    assert [types[n] for n in ('x', 'y', 'z', 'area', 'sliding_velocity')] == [FLOAT32] * 5
+    for point in (ELEMENT_POINT, DAMAGE_POINT):
+        assert all(offset % 8 == 0 for _, offset, datatype in point_fields(point) if datatype == FLOAT64)
+
+
+def _independent_columns(msg) -> dict:
+    """A decoded PointCloud2's fields read with a strided view per field, by PointField's table."""
+    codes = {1: 'i1', 2: 'u1', 3: 'i2', 4: 'u2', 5: 'i4', 6: 'u4', 7: 'f4', 8: 'f8'}
+    data, count = np.frombuffer(bytes(msg.data), np.uint8), msg.width * msg.height
+    order = '>' if msg.is_bigendian else '<'
+    return {f.name: np.ndarray((count,), order + codes[f.datatype], data, f.offset, (msg.point_step,))
+            for f in msg.fields}
+
+
+def test_cloud_bytes_read_back_the_same_through_rosbags_and_mcap_ros2():
+    """The writer's bytes of the element layout, decoded by two CDR readers that are not ours."""
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.typesys import Stores, get_typestore
+
+    from knee_sim_ros.messages.fast_cdr import cloud_cdr
+    from knee_sim_ros.messages.msg_definitions import definition
+    from knee_sim_ros.nodes.contact_node import ELEMENT_POINT
+    from knee_wear_core.bagio import clouds
+    fields = _columns(ELEMENT_POINT, 41, np.random.default_rng(8))
+    built = cloud_cdr('femur', 3_000_000_005, clouds.records(fields, ELEMENT_POINT))
+    schema = Schema(id=1, name='sensor_msgs/msg/PointCloud2', encoding='ros2msg',
+                    data=definition('sensor_msgs/msg/PointCloud2').encode())
+    decoded = [get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(built, 'sensor_msgs/msg/PointCloud2'),
+               DecoderFactory().decoder_for('cdr', schema)(built)]
+    for msg in decoded:
+        assert [(f.name, f.offset, f.datatype, f.count) for f in msg.fields] == \
+            [(name, offset, datatype, 1) for name, offset, datatype in clouds.point_fields(ELEMENT_POINT)]
+        assert (msg.point_step, msg.width, msg.header.frame_id) == (60, 41, 'femur')
+        for name, values in _independent_columns(msg).items():
+            np.testing.assert_array_equal(values, fields[name], err_msg=name)
+
+
+def test_a_big_endian_cloud_of_mixed_datatypes_is_read_by_name_and_offset():
+    """Fields out of offset order, a gap between them, big-endian: read as a sensor would send it."""
+    from sensor_msgs.msg import PointCloud2, PointField
+
+    from knee_sim_ros.messages.conversions import checked_fields
+    point = np.dtype({'names': ['index', 'pressure', 'x'], 'formats': ['>u4', '>f8', '>f4'],
+                      'offsets': [12, 0, 20], 'itemsize': 28})
+    data = np.zeros(3, point)
+    data['index'], data['pressure'], data['x'] = [1, 4, 6], [1.5e6, 2.25e6, 3.0e6], [0.25, -0.5, 0.125]
+    msg = PointCloud2(height=1, width=3, is_bigendian=True, point_step=28, row_step=84, data=data.tobytes(),
+                      fields=[PointField(name='x', offset=20, datatype=PointField.FLOAT32, count=1),
+                              PointField(name='pressure', offset=0, datatype=PointField.FLOAT64, count=1),
+                              PointField(name='index', offset=12, datatype=PointField.UINT32, count=1)])
+    got = checked_fields(msg, ('pressure', 'x'), 8, indexed=True)
+    np.testing.assert_array_equal(got['index'], [1, 4, 6])
+    np.testing.assert_array_equal(got['pressure'], [1.5e6, 2.25e6, 3.0e6])
+    np.testing.assert_array_equal(got['x'], [0.25, -0.5, 0.125])
+    assert got['index'].dtype == np.uint32 and got['pressure'].dtype == np.float64
+
+
+@pytest.mark.parametrize('change, message', [
+    ({'datatype': 9}, "field 'pressure' has datatype 9"),
+    ({'offset': 6}, r"field 'pressure' \(8 bytes at offset 6\) overruns the point_step of 12"),
+    ({'count': 3}, "field 'pressure' has count 3"),
+    ({'name': 'index'}, "field 'index' is given twice")])
+def test_a_malformed_cloud_is_refused_naming_the_topic_and_the_field(change, message):
+    from sensor_msgs.msg import PointCloud2, PointField
+
+    from knee_sim_ros.messages.conversions import checked_fields
+    from knee_sim_ros.messages.fast_cdr import RawCloud
+    from knee_wear_core.errors import InputError
+    from rclpy.serialization import serialize_message
+    pressure = dict(name='pressure', offset=0, datatype=PointField.FLOAT64, count=1) | change
+    msg = PointCloud2(height=1, width=2, point_step=12, row_step=24, data=bytes(24),
+                      fields=[PointField(**pressure), PointField(name='index', offset=8, datatype=6, count=1)])
+    for read in (msg, RawCloud(serialize_message(msg))):
+        with pytest.raises(InputError, match='/knee_sim/contact/tibia/elements: ' + message):
+            checked_fields(read, ('pressure',), 4, indexed=True, where='/knee_sim/contact/tibia/elements')
+
+
+def test_a_cloud_whose_data_is_not_its_points_or_whose_index_is_fractional_is_refused():
+    from sensor_msgs.msg import PointCloud2, PointField
+
+    from knee_sim_ros.messages.conversions import checked_fields, cloud
+    from knee_wear_core.errors import InputError
+    short = PointCloud2(height=1, width=3, point_step=8, row_step=24, data=bytes(20),
+                        fields=[PointField(name='pressure', offset=0, datatype=PointField.FLOAT64, count=1)])
+    with pytest.raises(InputError, match='topic: 20 bytes of data for 3 points of 8 bytes'):
+        checked_fields(short, ('pressure',), 3, where='topic')
+    fractional = cloud('s', 1, {'pressure': np.ones(2), 'index': np.array([1.0, 2.5])})
+    with pytest.raises(InputError, match="field 'index' holds values that are not whole numbers"):
+        checked_fields(fractional, ('pressure',), 4, indexed=True)
 
 
 def test_raw_cloud_reads_what_rclpy_writes():
@@ -184,17 +319,19 @@ def test_raw_clouds_of_alternating_layouts_read_right_and_cloud_cdr_twice_gives_
 
     from knee_sim_ros.messages.conversions import cloud, cloud_fields
     from knee_sim_ros.messages.fast_cdr import RawCloud, cloud_cdr
+    from knee_wear_core.bagio import clouds
     rng = np.random.default_rng(5)
-    layouts = [('tibial_insert', ('x', 'y', 'pressure', 'index')), ('patella', ('wear_depth', 'creep')),
-               ('ab', ('x', 'y', 'pressure', 'index')), ('tibial_insert', ('creep', 'wear_depth', 'step'))]
+    element, damage, _, every = _layouts()
+    layouts = [('tibial_insert', element), ('patella', damage), ('ab', element), ('tibial_insert', every),
+               ('patella', clouds.packed([(n, clouds.FLOAT64) for n in ('creep', 'wear_depth', 'step')]))]
     for _ in range(2):
-        for frame, names in layouts:
-            values = {name: rng.random(9) for name in names}
-            built = cloud_cdr(frame, 7_000_000_001, list(names), np.column_stack(list(values.values())))
-            assert deserialize_message(built, PointCloud2) == cloud(frame, 7_000_000_001, values)
-            assert built == cloud_cdr(frame, 7_000_000_001, list(names), np.column_stack(list(values.values())))
+        for frame, point in layouts:
+            values = _columns(point, 9, rng)
+            built = cloud_cdr(frame, 7_000_000_001, clouds.records(values, point))
+            assert deserialize_message(built, PointCloud2) == cloud(frame, 7_000_000_001, values, point)
+            assert built == cloud_cdr(frame, 7_000_000_001, clouds.records(values, point))
             read = RawCloud(built)
-            assert [f.name for f in read.fields] == list(names) and read.frame_id == frame
+            assert [f.name for f in read.fields] == list(point.names) and read.frame_id == frame
             for name, got in cloud_fields(read).items():
                 np.testing.assert_array_equal(got, values[name])
 

@@ -31,14 +31,16 @@ from sensor_msgs.msg import JointState, PointCloud2
 from shape_msgs.msg import Mesh
 from visualization_msgs.msg import Marker
 
-from knee_sim_ros.nodes.contact_node import ContactNode
+from knee_sim_ros.nodes.contact_node import ELEMENT_POINT, ContactNode
 from knee_sim_ros.nodes.entry import freeze_heap
 from knee_sim_ros.messages.conversions import cloud, cloud_fields, stamp_ns, transform_to_pose_mm, scatter
+from knee_sim_ros.messages.fast_cdr import RawCloud
 from knee_sim_ros.parameters.pipeline import surface_topic
 from knee_sim_ros.nodes.replay_node import ReplayNode
-from knee_sim_ros.nodes.wear_node import STATE_FILE, WearNode
+from knee_sim_ros.nodes.wear_node import DAMAGE_POINT, STATE_FILE, WearNode
 from knee_wear_core.run import pipeline
 from knee_wear_core.bagio import open_bag
+from knee_wear_core.bagio.clouds import point_fields
 from knee_wear_core.errors import InputError
 from knee_wear_core.joint.simulation import STATE_FIELDS, WearState
 from knee_wear_core.wear.worn import worn_mesh
@@ -48,6 +50,7 @@ BAGS = REPO / 'bags'
 RATE = 4.0                  # bag seconds per wall second
 GRID = 16                   # elements per compartment side: small, the numbers are what matters
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+DATATYPES = {1: '<i1', 2: '<u1', 3: '<i2', 4: '<u2', 5: '<i4', 6: '<u4', 7: '<f4', 8: '<f8'}  # sensor_msgs/PointField
 LATE = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                   reliability=ReliabilityPolicy.RELIABLE)
 
@@ -182,10 +185,12 @@ def test_contact_node_publishes_the_contact_engine_numbers(bag, config):
             rows = np.flatnonzero(engine.frames.pressure_mpa[i] > 0)  # the cloud holds the loaded elements
             assert set(got) == set(want) | {'index'}
             np.testing.assert_array_equal(got['index'], rows)
-            for key, values in want.items():
-                np.testing.assert_allclose(got[key], values[rows], rtol=1e-9,
-                                           atol=1e-9 * np.max(np.abs(values), initial=0.0),
+            for key, values in want.items():  # what only a viewer draws is float32 (docs/streams.md)
+                tolerance = 1e-7 if got[key].dtype == np.float32 else 1e-9
+                np.testing.assert_allclose(got[key], values[rows], rtol=tolerance,
+                                           atol=tolerance * np.max(np.abs(values), initial=0.0),
                                            err_msg=f'{surface.name} frame {i} {key}')
+            assert got['pressure'].dtype == got['sliding_velocity_x'].dtype == np.float64
             result = engine.results[i]
             groups = {'total': result.summary, **result.compartments}
             assert set(probe.summaries[surface.name][i]) == {f'{surface.name}/{g}' for g in groups}
@@ -537,7 +542,15 @@ def test_knee_sim_run_gives_the_summary_of_simulate_and_records_the_outputs(tmp_
         assert data == ours, reader.__name__
         for name in surfaces:  # one of each kind decodes to what was published
             elements = decoded[surface_topic(name, 'elements')]
-            assert [f.name for f in elements.fields][:4] == ['x', 'y', 'z', 'pressure'] and elements.width > 0
+            assert [(f.name, f.offset, f.datatype) for f in elements.fields] == point_fields(ELEMENT_POINT)
+            assert elements.width > 0 and elements.point_step == ELEMENT_POINT.itemsize
+            ours_last = cloud_fields(RawCloud(ours[surface_topic(name, 'elements')][-1]))
+            for field in elements.fields:  # each field at its offset and datatype, read by numpy alone
+                values = np.ndarray((elements.width,), DATATYPES[field.datatype], bytes(elements.data),
+                                    field.offset, (elements.point_step,))
+                np.testing.assert_array_equal(values, ours_last[field.name], err_msg=field.name)
+            damage = decoded[surface_topic(name, 'damage', 'wear')]
+            assert [(f.name, f.offset, f.datatype) for f in damage.fields] == point_fields(DAMAGE_POINT)
             assert len(decoded[surface_topic(name, 'summary')].status) >= 3  # total, medial, lateral
             assert len(decoded[surface_topic(name, 'mesh', 'wear')].vertices) > 0
 

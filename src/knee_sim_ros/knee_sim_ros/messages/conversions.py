@@ -6,7 +6,7 @@ from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import Header
 
 from knee_wear_core.errors import InputError
-from knee_wear_core.bagio import samples
+from knee_wear_core.bagio import clouds, samples
 from knee_wear_core.bagio.samples import pose_mm
 from knee_wear_core.geometry.transforms import matrix_to_quaternion
 
@@ -49,50 +49,49 @@ def pose_mm_to_transform_cdr(pose: np.ndarray, parent: str, child: str, t_ns: in
                          [float(v) for v in matrix_to_quaternion(pose[:3, :3])])
 
 
-def cloud(frame_id: str, t_ns: int, fields: dict[str, np.ndarray]) -> PointCloud2:
-    """A PointCloud2 of float64 fields (full precision, so the wear node sees what contact computed)."""
-    names = list(fields)
-    data = np.stack([np.asarray(fields[n], np.float64) for n in names], axis=1)
-    count = len(data)
+def cloud(frame_id: str, t_ns: int, fields: dict[str, np.ndarray], point: np.dtype | None = None) -> PointCloud2:
+    """A PointCloud2 of the fields laid out as `point` (clouds.packed; default every field float64)."""
+    point = point if point is not None else clouds.packed([(n, clouds.FLOAT64) for n in fields])
+    data = clouds.records(fields, point)
     return PointCloud2(
-        header=header(frame_id, t_ns), height=1, width=count, is_bigendian=False, is_dense=True,
-        point_step=8 * len(names), row_step=8 * len(names) * count,
-        fields=[PointField(name=n, offset=8 * i, datatype=PointField.FLOAT64, count=1) for i, n in enumerate(names)],
+        header=header(frame_id, t_ns), height=1, width=len(data), is_bigendian=False, is_dense=True,
+        point_step=point.itemsize, row_step=point.itemsize * len(data),
+        fields=[PointField(name=n, offset=offset, datatype=datatype, count=1)
+                for n, offset, datatype in clouds.point_fields(point)],
         data=data.tobytes())
 
 
-def cloud_fields(msg: PointCloud2) -> dict[str, np.ndarray]:
-    """Inverse of cloud() for float64 fields."""
-    width = len(msg.fields)
-    array = np.frombuffer(bytes(msg.data), np.float64).reshape(msg.width * msg.height, width)
-    return {f.name: array[:, f.offset // 8] for f in msg.fields}
+def cloud_fields(msg: PointCloud2, where: str = 'cloud') -> dict[str, np.ndarray]:
+    """Inverse of cloud(): each field a column of its own datatype (clouds.cloud_columns)."""
+    return clouds.cloud_columns(msg, where)
 
 
-def checked_fields(msg: PointCloud2, required, count: int, indexed: bool = False) -> dict[str, np.ndarray]:
-    """cloud_fields() of a cloud that must hold `required` for `count` elements, else InputError why not.
+def checked_fields(msg: PointCloud2, required, count: int, indexed: bool = False,
+                   where: str = 'cloud') -> dict[str, np.ndarray]:
+    """cloud_fields() of a cloud that must hold `required` for `count` elements, else InputError why
+    not (naming `where`, e.g. the topic, and the field).
 
     indexed: the cloud holds some of the elements, named by an `index` field (e.g. those in contact).
     """
     n = msg.width * msg.height
-    if any(f.datatype != PointField.FLOAT64 or f.count != 1 for f in msg.fields) or \
-            msg.point_step != 8 * len(msg.fields) or len(msg.data) != n * msg.point_step:
-        raise InputError('not a cloud of float64 fields')
-    fields = cloud_fields(msg)
+    fields = cloud_fields(msg, where)
     missing = sorted(set(required) - set(fields) - ({'index'} if not indexed else set()))
     if indexed and 'index' not in fields:
         missing.append('index')
     if missing:
-        raise InputError(f'fields {missing} missing')
+        raise InputError(f'{where}: fields {missing} missing')
     if indexed:
         index = fields['index']
         ascending = len(index) < 2 or bool(np.all(index[1:] > index[:-1]))  # as contact_node sends them
         if len(index) and (index.min() < 0 or index.max() >= count or
                            (not ascending and len(np.unique(index)) != len(index))):
-            raise InputError(f'element indices outside 0..{count - 1} or repeated: geometry and '
+            raise InputError(f'{where}: element indices outside 0..{count - 1} or repeated: geometry and '
                              'grid_per_compartment must be the same for contact_node and wear_node')
+        if index.dtype.kind == 'f' and not np.array_equal(index, np.round(index)):
+            raise InputError(f'{where}: field \'index\' holds values that are not whole numbers')
     elif n != count:
-        raise InputError(f'{n} elements where the geometry has {count}: geometry and grid_per_compartment '
-                         'must be the same for contact_node and wear_node')
+        raise InputError(f'{where}: {n} elements where the geometry has {count}: geometry and '
+                         'grid_per_compartment must be the same for contact_node and wear_node')
     return fields
 
 

@@ -11,6 +11,8 @@ import numpy as np
 from rclpy.serialization import serialize_message
 from visualization_msgs.msg import Marker
 
+from knee_wear_core.bagio.clouds import point_fields
+
 HEADER = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I').pack
 _TO_4 = (b'', b'\x00\x00\x00', b'\x00\x00', b'\x00')   # padding to 4 after length % 4
@@ -111,42 +113,41 @@ class _Writer:
         return HEADER + bytes(self.body)
 
 
-FLOAT64 = 8  # sensor_msgs/PointField.FLOAT64
-
-
-def cloud_cdr(frame_id: str, t_ns: int, names: list[str], data: np.ndarray) -> bytes:
-    """sensor_msgs/PointCloud2 of float64 fields, columns of data (n, len(names)) in that order:
-    the bytes rclpy makes of conversions.cloud(), without a Python object per field."""
-    data = np.ascontiguousarray(data, '<f8')
-    count, step = len(data), 8 * len(names)
+def cloud_cdr(frame_id: str, t_ns: int, points: np.ndarray) -> bytes:
+    """sensor_msgs/PointCloud2 of a structured array, one record a point, its dtype the layout
+    (knee_wear_core.bagio.clouds.packed): the bytes rclpy makes of conversions.cloud(), without
+    a Python object per field."""
+    points = np.ascontiguousarray(points)
+    count, step = len(points), points.dtype.itemsize
     out = _Writer()
     out.header(frame_id, t_ns)
     out.u32(1)
     out.u32(count)
-    out.body += _cloud_fields(len(out.body), tuple(names))
+    out.body += _cloud_fields(len(out.body), points.dtype)
     out.u32(step)
     out.u32(step * count)
     out.u32(step * count)     # data: uint8[]
-    out.body += data.tobytes()
+    out.body += points.tobytes()
     out.u8(1)                 # is_dense
     return out.bytes()
 
 
-_FIELDS = {}   # (offset, names) -> the bytes of the fields and is_bigendian
+_FIELDS = {}   # (offset, point dtype) -> the bytes of the fields and is_bigendian
 
 
-def _cloud_fields(offset: int, names: tuple) -> bytes:
+def _cloud_fields(offset: int, point: np.dtype) -> bytes:
     """A cloud's field list, from offset in the body: the same bytes for every cloud of a topic,
     so written once (alignment makes them depend on where they start)."""
-    key = (offset, names)
+    key = (offset, point)
     if key not in _FIELDS:
         out = _Writer()
         out.body += bytes(offset)
-        out.u32(len(names))
-        for i, name in enumerate(names):
+        fields = point_fields(point)
+        out.u32(len(fields))
+        for name, field_offset, datatype in fields:
             out.string(name)
-            out.u32(8 * i)
-            out.u8(FLOAT64)
+            out.u32(field_offset)
+            out.u8(datatype)
             out.u32(1)
         out.u8(0)                 # is_bigendian
         _FIELDS[key] = bytes(out.body[offset:])

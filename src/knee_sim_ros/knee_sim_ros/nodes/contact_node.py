@@ -20,6 +20,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from knee_wear_core.run import checkpoint, pipeline
 from knee_wear_core.errors import InputError
+from knee_wear_core.bagio import clouds
 from knee_wear_core.bagio.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
 
 from ..messages.conversions import checked_fields, pose_mm_to_transform_cdr
@@ -33,8 +34,14 @@ MM, MPA = 1e-3, 1e6
 OK = DiagnosticStatus.OK[0]   # byte constant
 ACTUATOR_BATCH = 100      # actuator samples read together at most (1 kHz streams: one by one costs 4 times as much)
 ACTUATOR_WAIT_S = 0.005   # and read at the latest this long after they came
-ELEMENT_FIELDS = ['x', 'y', 'z', 'pressure', 'sliding_velocity', 'sliding_velocity_x', 'sliding_velocity_y',
-                  'sliding_velocity_z', 'area', 'index', 'cycle']   # docs/streams.md; SI
+ELEMENT_POINT = clouds.packed([(name, clouds.FLOAT32) for name in ('x', 'y', 'z', 'area')] +
+                              [(name, clouds.FLOAT64) for name in ('pressure', 'sliding_velocity_x',
+                                                                   'sliding_velocity_y', 'sliding_velocity_z')] +
+                              [('sliding_velocity', clouds.FLOAT32), ('index', clouds.UINT32),
+                               ('cycle', clouds.UINT32)])
+"""One point of an element cloud (docs/streams.md; SI), 60 bytes: what wear computes from in float64,
+placed 8-byte aligned after four float32; what only a viewer places or colours by in float32."""
+ELEMENT_FIELDS = list(ELEMENT_POINT.names)
 
 
 class ContactNode(Node):
@@ -167,7 +174,8 @@ class ContactNode(Node):
 
     def _on_damage(self, name: str, data: bytes) -> None:
         try:
-            fields = checked_fields(RawCloud(data), ('step', 'wear_depth', 'creep'), self._sizes[name])
+            fields = checked_fields(RawCloud(data), ('step', 'wear_depth', 'creep'), self._sizes[name],
+                                    where=surface_topic(name, 'damage', 'wear'))
         except InputError as error:
             self.get_logger().error(f'{name}: damage cloud refused: {error}')
             return
@@ -259,7 +267,7 @@ class ContactNode(Node):
             for surface in self.joint.surfaces:
                 edges, data = columns[surface.name]
                 self.pub[surface.name]['elements'].publish(
-                    cloud_cdr(surface.name, int(t_ns), ELEMENT_FIELDS, data[edges[i]:edges[i + 1]]))
+                    cloud_cdr(surface.name, int(t_ns), data[edges[i]:edges[i + 1]]))
 
     def _publish_resultants(self, analysis, contact) -> None:
         parent, child = self.config.preset.frames
@@ -289,19 +297,20 @@ class ContactNode(Node):
 
 
 def element_columns(elements, contact, cycle: int) -> tuple[np.ndarray, np.ndarray]:
-    """The cycle's element clouds, all frames at once: (edges (F + 1,), data (entries, fields));
-    frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order,
-    the columns of ELEMENT_FIELDS in SI. All that wear needs, and what RViz should colour."""
+    """The cycle's element clouds, all frames at once: (edges (F + 1,), data (entries,) of ELEMENT_POINT);
+    frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order, in SI. All that wear needs, and what RViz should colour."""
     pressure = contact.frames.pressure_mpa
     frame, rows = np.nonzero(pressure > 0)
     velocity = contact.sliding_velocity_mm_s[frame, rows] * MM
-    data = np.empty((len(rows), len(ELEMENT_FIELDS)))
-    data[:, 0:3] = elements.centres_mm[rows] * MM
-    data[:, 3] = pressure[frame, rows] * MPA
-    data[:, 4] = np.linalg.norm(velocity, axis=1)
-    data[:, 5:8] = velocity
-    data[:, 8] = elements.areas_mm2[rows] * MM * MM
-    data[:, 9], data[:, 10] = rows, cycle
+    data = np.empty(len(rows), ELEMENT_POINT)
+    centres = elements.centres_mm[rows] * MM
+    for a, axis in enumerate('xyz'):
+        data[axis] = centres[:, a]
+        data[f'sliding_velocity_{axis}'] = velocity[:, a]
+    data['area'] = elements.areas_mm2[rows] * MM * MM
+    data['pressure'] = pressure[frame, rows] * MPA
+    data['sliding_velocity'] = np.linalg.norm(velocity, axis=1)
+    data['index'], data['cycle'] = rows, cycle
     edges = np.concatenate([[0], np.cumsum(np.bincount(frame, minlength=len(pressure)))])
     return edges, data
 

@@ -20,6 +20,7 @@ from sensor_msgs.msg import PointCloud2
 from shape_msgs.msg import Mesh
 from visualization_msgs.msg import Marker
 
+from knee_wear_core.bagio import clouds
 from knee_wear_core.run import checkpoint, pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.joint.simulation import WearState
@@ -43,7 +44,11 @@ Its first build finds the vertices' nearest elements and loads the message types
 which would otherwise fall in the first step, on which the next cycle waits (on painters, it
 builds their joint)."""
 RESUME_WAIT_S = 2.0   # a resumed node announces its step again after this long without a cloud
-DAMAGE_FIELDS = ['x', 'y', 'z', 'wear_depth', 'creep', 'damage', 'step']   # docs/streams.md; SI
+DAMAGE_POINT = clouds.packed([(name, clouds.FLOAT32) for name in 'xyz'] + [('step', clouds.UINT32)] +
+                             [(name, clouds.FLOAT64) for name in ('wear_depth', 'creep', 'damage')])
+"""One point of a damage cloud (docs/streams.md; SI), 40 bytes: the depths contact reads back in
+float64, 8-byte aligned after the float32 position and the step."""
+DAMAGE_FIELDS = list(DAMAGE_POINT.names)
 
 
 class WearNode(Node):
@@ -134,7 +139,8 @@ class WearNode(Node):
             return
         try:
             msg = RawCloud(data)
-            fields = checked_fields(msg, ELEMENT_FIELDS, self._sizes[name], indexed=True)
+            fields = checked_fields(msg, ELEMENT_FIELDS, self._sizes[name], indexed=True,
+                                    where=surface_topic(name, 'elements'))
         except InputError as error:
             self.get_logger().error(f'{name}: element cloud refused: {error}')
             return
@@ -196,9 +202,11 @@ class WearNode(Node):
         for surface in self.joint.surfaces:
             s = self.state.surfaces[surface.name]
             e = surface.elements
-            columns = np.column_stack([e.centres_mm * MM, s.wear_depth_mm * MM, s.creep_mm * MM, s.damage_mm * MM,
-                                       np.full(len(e), float(self.state.step))])
-            self._latch(surface.name, 'damage', cloud_cdr(surface.name, t_ns, DAMAGE_FIELDS, columns))
+            centres = e.centres_mm * MM
+            points = clouds.records({'x': centres[:, 0], 'y': centres[:, 1], 'z': centres[:, 2],
+                                     'step': np.full(len(e), self.state.step), 'wear_depth': s.wear_depth_mm * MM,
+                                     'creep': s.creep_mm * MM, 'damage': s.damage_mm * MM}, DAMAGE_POINT)
+            self._latch(surface.name, 'damage', cloud_cdr(surface.name, t_ns, points))
         self._geometry.put((self.state, t_ns))
 
     def _publish_geometry(self) -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bagio import open_bag
+from ..bagio import clouds, open_bag
 from ..errors import require
 from ..experiments.measured import COMPARTMENTS, MEASURED_POSE, PRESSURE_FIELDS
 from ..run.frames import FILE as FRAMES_FILE
@@ -99,16 +99,10 @@ def _map_statuses(topic: str, msg) -> dict:
 
 
 def cloud_columns(topic: str, msg) -> dict:
-    """The float64 fields of a PointCloud2 (PRESSURE_FIELDS) as columns."""
-    offsets = {f.name: (f.offset, f.datatype) for f in msg.fields}
-    missing = [n for n in PRESSURE_FIELDS if n not in offsets]
+    """The PRESSURE_FIELDS of a PointCloud2 as float64 columns, whatever numeric datatype each has."""
+    cells = clouds.cloud_columns(msg, topic)
+    missing = [n for n in PRESSURE_FIELDS if n not in cells]
     require(not missing, f'{topic}: pressure map lacks fields {missing} (docs/streams.md)')
-    require(all(offsets[n][1] == 8 for n in PRESSURE_FIELDS), f'{topic}: pressure map fields must be float64')
-    data = np.asarray(msg.data, np.uint8).tobytes()
-    count = msg.width * msg.height
-    dtype = np.dtype({'names': list(PRESSURE_FIELDS), 'formats': ['<f8'] * len(PRESSURE_FIELDS),
-                      'offsets': [offsets[n][0] for n in PRESSURE_FIELDS], 'itemsize': msg.point_step})
-    cells = np.frombuffer(data, dtype, count=count)
     return {name: cells[name].astype(float) for name in PRESSURE_FIELDS}
 
 
