@@ -110,7 +110,7 @@ class _Writer:
         self.string(frame_id)
 
     def bytes(self) -> bytes:
-        return HEADER + bytes(self.body)
+        return HEADER + self.body   # bytes: one copy of the body
 
 
 def cloud_cdr(frame_id: str, t_ns: int, points: np.ndarray) -> bytes:
@@ -127,7 +127,7 @@ def cloud_cdr(frame_id: str, t_ns: int, points: np.ndarray) -> bytes:
     out.u32(step)
     out.u32(step * count)
     out.u32(step * count)     # data: uint8[]
-    out.body += points.tobytes()
+    out.body += memoryview(points.view(np.uint8))   # no copy of its own first
     out.u8(1)                 # is_dense
     return out.bytes()
 
