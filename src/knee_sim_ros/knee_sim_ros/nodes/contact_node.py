@@ -39,7 +39,7 @@ ELEMENT_POINT = clouds.packed([(name, clouds.FLOAT32) for name in ('x', 'y', 'z'
                                                                    'sliding_velocity_y', 'sliding_velocity_z')] +
                               [('sliding_velocity', clouds.FLOAT32), ('index', clouds.UINT32),
                                ('cycle', clouds.UINT32)])
-"""One point of an element cloud (docs/streams.md; SI), 60 bytes: what wear computes from in float64,
+"""One point of an element cloud (docs/nodes.md; SI), 60 bytes: what wear computes from in float64,
 placed 8-byte aligned after four float32; what only a viewer places or colours by in float32."""
 ELEMENT_FIELDS = list(ELEMENT_POINT.names)
 
@@ -298,7 +298,8 @@ class ContactNode(Node):
 
 def element_columns(elements, contact, cycle: int) -> tuple[np.ndarray, np.ndarray]:
     """The cycle's element clouds, all frames at once: (edges (F + 1,), data (entries,) of ELEMENT_POINT);
-    frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order, in SI. All that wear needs, and what RViz should colour."""
+    frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order,
+    in SI. All that wear needs, and what RViz should colour."""
     pressure = contact.frames.pressure_mpa
     frame, rows = np.nonzero(pressure > 0)
     velocity = contact.sliding_velocity_mm_s[frame, rows] * MM

@@ -46,7 +46,7 @@ builds their joint)."""
 RESUME_WAIT_S = 2.0   # a resumed node announces its step again after this long without a cloud
 DAMAGE_POINT = clouds.packed([(name, clouds.FLOAT32) for name in 'xyz'] + [('step', clouds.UINT32)] +
                              [(name, clouds.FLOAT64) for name in ('wear_depth', 'creep', 'damage')])
-"""One point of a damage cloud (docs/streams.md; SI), 40 bytes: the depths contact reads back in
+"""One point of a damage cloud (docs/nodes.md; SI), 40 bytes: the depths contact reads back in
 float64, 8-byte aligned after the float32 position and the step."""
 DAMAGE_FIELDS = list(DAMAGE_POINT.names)
 
