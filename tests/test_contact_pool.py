@@ -50,17 +50,17 @@ def test_pool_equals_in_process_bit_for_bit(pool, geometry, bag, source):
     joint.set_damage(damage)  # the workers must solve on the caller's damage, not their own
     mine, theirs = joint.copy(), joint.copy()
     # several cycles each: a cycle's segments begin where the last cycle's solved (Joint.segment_starts)
-    here = [pipeline.contact_cycle(mine, cycle) for _ in range(4)]
+    here = [pipeline.contact_cycle(mine, cycle) for _ in range(6)]
     before = set(leftover_files())
     there = [pipeline.contact_cycle(theirs, cycle, pool) for _ in range(3)]   # each cycle's arrays held
-    made = set(leftover_files()) - before
-    assert len(made) == 3   # so no file was reused: each cycle has its own
     for mine_, theirs_ in zip(here, there):
         assert_same(joint, mine_, theirs_)   # the later cycles wrote into none of the earlier ones' files
+    made = set(leftover_files()) - before
+    assert len(made) >= 3   # each held cycle had a file of its own
     del there, theirs_
-    last = pipeline.contact_cycle(theirs, cycle, pool)   # the cycles' arrays let go: a file is reused
-    assert set(leftover_files()) - before == made
-    assert_same(joint, here[-1], last)
+    for k in range(3, 6):   # the cycles' arrays let go: their files are reused, none is made
+        assert_same(joint, here[k], pipeline.contact_cycle(theirs, cycle, pool))
+    assert set(leftover_files()) - before <= made   # (one of them let go: CycleFiles.KEPT)
 
 
 def assert_same(joint, here, there, fields=slab.PER_ELEMENT):

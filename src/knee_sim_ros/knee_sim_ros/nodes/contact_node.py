@@ -22,6 +22,7 @@ from knee_wear_core.run import checkpoint, pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.bagio import clouds
 from knee_wear_core.bagio.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
+from knee_wear_core.joint.simulation import loaded_entries
 
 from ..messages.conversions import checked_fields, pose_mm_to_transform_cdr
 from ..messages.fast_cdr import JointStateReader, RawCloud, cloud_cdr, diagnostic_array_cdr, wrench_cdr
@@ -299,21 +300,29 @@ class ContactNode(Node):
 def element_columns(elements, contact, cycle: int) -> tuple[np.ndarray, np.ndarray]:
     """The cycle's element clouds, all frames at once: (edges (F + 1,), data (entries,) of ELEMENT_POINT);
     frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order,
-    in SI. All that wear needs, and what RViz should colour."""
+    in SI. All that wear needs, and what RViz should colour. The points are written as three
+    blocks of bytes (the float32 place and area, the float64 pressure and velocity, the float32
+    speed and uint32 index and cycle), not field by field: eleven strided passes over a natural
+    knee's 840,000 entries a cycle were 0.13 s in the sequence the next cycle waits on."""
     pressure = contact.frames.pressure_mpa
-    frame, rows = np.nonzero(pressure > 0)
-    velocity = contact.sliding_velocity_mm_s[frame, rows] * MM
-    data = np.empty(len(rows), ELEMENT_POINT)
-    centres = elements.centres_mm[rows] * MM
-    for a, axis in enumerate('xyz'):
-        data[axis] = centres[:, a]
-        data[f'sliding_velocity_{axis}'] = velocity[:, a]
-    data['area'] = elements.areas_mm2[rows] * MM * MM
-    data['pressure'] = pressure[frame, rows] * MPA
-    data['sliding_velocity'] = np.linalg.norm(velocity, axis=1)
-    data['index'], data['cycle'] = rows, cycle
+    frame, rows, flat = loaded_entries(pressure)
+    physics = np.empty((len(rows), 4))
+    np.multiply(pressure.reshape(-1)[flat], MPA, out=physics[:, 0])
+    np.multiply(np.take(contact.sliding_velocity_mm_s.reshape(-1, 3), flat, axis=0), MM, out=physics[:, 1:4])
+    tail = np.empty((len(rows), 3), np.uint32)
+    tail[:, 0] = np.sqrt(np.einsum('ij,ij->i', physics[:, 1:4], physics[:, 1:4])).astype(np.float32).view(np.uint32)
+    tail[:, 1], tail[:, 2] = rows, cycle
+    data = np.empty((len(rows), ELEMENT_POINT.itemsize), np.uint8)
+    data[:, 0:16] = _place_and_area(elements)[rows].view(np.uint8)
+    data[:, 16:48] = physics.view(np.uint8)
+    data[:, 48:60] = tail.view(np.uint8)
     edges = np.concatenate([[0], np.cumsum(np.bincount(frame, minlength=len(pressure)))])
-    return edges, data
+    return edges, data.view(ELEMENT_POINT).reshape(-1)
+
+
+def _place_and_area(elements) -> np.ndarray:
+    """(n, 4) float32 x y z (m) and area (m^2) of each element: the first 16 bytes of its points."""
+    return np.column_stack([elements.centres_mm * MM, elements.areas_mm2 * MM * MM]).astype(np.float32)
 
 
 def summary_statuses(name: str, result, frame: int) -> list:

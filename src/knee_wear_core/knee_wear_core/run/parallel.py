@@ -145,7 +145,7 @@ class ContactPool:
         starts = joint.segment_starts(cycle)
         self._cycle = (joint.recipe, cycle, starts, damage, spec)
         self._hand_out(parts)
-        if self._made.get(key, 0) < 2:
+        if self._made.get(key, 0) <= slab.CycleFiles.KEPT and not self._cycle_files().has_free(key):
             self._make_spare(key)  # while the workers solve: reserving a file zeroes it (190 MB a natural knee's cycle)
 
         def finish():
@@ -309,8 +309,8 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
         if kind == 'stop':
             return
         if kind == 'warm':
-            if message[0] is not None:  # the BVH too, built now rather than in the first frame
-                joint_for(message[0]).primary.pair.engine  # noqa: B018
+            if message[0] is not None:  # the BVHs and culls too, built now rather than in the first frame
+                warm_joint(joint_for(message[0]))
             continue
         recipe, cycle, parts, starts, damage, spec = message
         claimed, loaded = _claim(claims), False
@@ -377,6 +377,17 @@ def joint_for(recipe):
     if recipe not in _joints:
         _joints[recipe] = recipe.build_joint()
     return _joints[recipe]
+
+
+def warm_joint(joint) -> None:
+    """Build what each pair the joint solves builds on first use: its ray engine (the target's
+    BVH) and, with bounded rays, its cull (contact.nearby). A natural knee has four sides,
+    0.5 s of building that the first cycle waited for when only the primary's BVH was warmed."""
+    pairs = [side.pair for side in joint.sides] if hasattr(joint, 'sides') else [s.pair for s in joint.surfaces]
+    for pair in pairs:
+        pair.engine  # noqa: B018
+        if pair.proximity == 'nearest':
+            pair.nearby  # noqa: B018
 
 
 def _run_segment(joint, cycle, part: range, start, spec=None):

@@ -188,6 +188,9 @@ class CycleFiles:
                 return entry[1], entry[2]
         return create()
 
+    def has_free(self, key) -> bool:
+        return any(entry[0] == key and _unused(entry[2]) for entry in self._idle)
+
     def give_back(self, key, shared) -> None:
         """A cycle's file once its results are assembled (its arrays may still be in use)."""
         self._idle.append([key, *shared])
