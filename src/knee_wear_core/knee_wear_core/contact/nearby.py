@@ -51,6 +51,7 @@ class TargetField:
     def __init__(self, triangles_mm: np.ndarray, margin_mm: float, voxel_mm: float = VOXEL_MM):
         middle = triangles_mm.mean(axis=1)
         reach = float(np.linalg.norm(triangles_mm - middle[:, None], axis=2).max())  # a triangle within reach of its centroid
+        self.margin_mm = margin_mm
         pad = margin_mm + reach + voxel_mm
         self.origin, self.voxel_mm = middle.min(axis=0) - pad, voxel_mm
         shape = np.floor((middle.max(axis=0) + pad - self.origin) / voxel_mm).astype(np.int64) + 1
@@ -76,6 +77,20 @@ class TargetField:
         return self.lower_bound_mm[voxel @ self.strides] <= radius_mm
 
 
+_FIELDS = {}   # (triangles' bytes digest) -> the widest TargetField built for them
+
+
+def target_field(triangles_mm: np.ndarray, margin_mm: float) -> 'TargetField':
+    """A TargetField of these triangles reaching at least margin_mm, shared by the pairs that cast
+    onto one mesh (the first built wide enough serves the others)."""
+    import hashlib
+    key = hashlib.blake2b(np.ascontiguousarray(triangles_mm).tobytes(), digest_size=16).digest()
+    field = _FIELDS.get(key)
+    if field is None or field.margin_mm < margin_mm:
+        field = _FIELDS[key] = TargetField(triangles_mm, margin_mm)
+    return field
+
+
 class Nearby:
     """The capsules of one casting surface's rays (mm, casting frame) and the field of one target
     mesh (mm, its frame)."""
@@ -95,7 +110,7 @@ class Nearby:
         self.spheres = np.concatenate([start + ((j + 0.5) * step) * axis for j in range(SAMPLES)])
         self.radius_mm = np.tile(radius + step / 2 + SLACK_MM, SAMPLES)
         self.cubes = count
-        self.field = TargetField(target_triangles_mm, float(self.radius_mm.max()) if count else 0.0)
+        self.field = target_field(target_triangles_mm, float(self.radius_mm.max()) if count else 0.0)
 
     def rows(self, target_pose: np.ndarray) -> np.ndarray:
         """Indices of the elements that may find the target posed at target_pose (target in casting)."""

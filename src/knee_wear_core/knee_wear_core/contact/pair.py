@@ -147,7 +147,7 @@ class ContactPair:
         """The ray engine, built on first use: a joint that only carries elements (the wear
         node's, or one whose contact runs in worker processes) never pays for the BVH."""
         if self._engine is None:
-            self._engine = make_engine(self.target.mesh, self.engine_name)
+            self._engine = shared_engine(self.target.mesh, self.engine_name)
         return self._engine
 
     @property
@@ -224,6 +224,20 @@ class ContactPair:
             require(0 < medial_fraction < 1, f'medial fraction must lie in (0, 1), got {medial_fraction}')
         solver = _LoadSolver(self, pose, axial_force_n, free, medial_fraction)
         return solver.run(tolerance, max_iterations, start, rays)
+
+
+_ENGINES = {}   # id(mesh) -> (weak reference to the mesh, {engine name: engine})
+
+
+def shared_engine(mesh, name: str):
+    """One ray engine per target mesh and engine name, whichever pairs cast onto it (a natural
+    femur is the target of two pairs: its BVH was built twice)."""
+    entry = _ENGINES.get(id(mesh))
+    if entry is None or entry[0]() is not mesh:
+        entry = _ENGINES[id(mesh)] = (weakref.ref(mesh), {})
+    if name not in entry[1]:
+        entry[1][name] = make_engine(mesh, name)
+    return entry[1][name]
 
 
 def check_pose(pose: np.ndarray) -> None:
