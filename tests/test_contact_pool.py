@@ -8,6 +8,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +107,17 @@ def test_a_natural_knee_cycle_on_the_pool_equals_in_process_bit_for_bit():
     try:
         there = pipeline.contact_cycle(joint.copy(), cycle, pool)
         assert_same(joint, here, there, joint.per_element)
+        # located ahead (run.ahead): the contact no damage changes found first, then the cycle; and
+        # a cycle whose damage comes while its segments are being located (the rest solved as usual)
+        worn = joint.copy()
+        assert pool.locate(worn, cycle)
+        time.sleep(3.0)   # every segment located
+        ahead = pipeline.contact_cycle(worn, cycle, pool)
+        assert pool.locate(worn, cycle)
+        interrupted = pipeline.contact_cycle(worn, cycle, pool)
+        for solved in (ahead, interrupted):
+            assert_same(joint, here, solved, joint.per_element)
+        assert not pool.locate(worn, replace(cycle, axial_force_n=np.full(len(cycle), 500.0)))   # load mode: poses solved
     finally:
         pool.close()
     assert set(leftover_files()) == before

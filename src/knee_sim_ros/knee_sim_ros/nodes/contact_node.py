@@ -76,6 +76,7 @@ class ContactNode(Node):
         self._damage_changed = threading.Condition()
         self._published = {}               # step -> cycle results, to republish for a restarted wear node
         self._deferred = None              # (analysis, contact) whose resultants are not out yet
+        self._ahead = None                 # (analysis, cycle) the workers are locating ahead
         self._between_cycles = False       # a cycle is solved and the next not yet begun (between_cycles)
         self._stop = False
         self.failure = None                # why the contact thread stopped (knee-sim run stops on it)
@@ -229,7 +230,8 @@ class ContactNode(Node):
     def _analyse(self, analysis) -> None:
         """The element clouds first, as the wear node's next step waits for them; the summaries,
         wrenches and poses of a cycle go out while the workers solve the next one."""
-        cycle = pipeline.analysis_to_cycle(self.config, analysis)
+        ahead, self._ahead = self._ahead, None
+        cycle = ahead[1] if ahead is not None and ahead[0] is analysis else pipeline.analysis_to_cycle(self.config, analysis)
         finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool)
         self._between_cycles = False
         if analysis.index == 0:  # while the workers solve: a process's first log line costs 70 ms
@@ -237,6 +239,7 @@ class ContactNode(Node):
                                    f'{", ".join(s.name for s in self.joint.surfaces)}')
         self._publish_deferred()
         contact = finish()
+        self._locate_next()
         if self._state_dir:
             checkpoint.save_free_dofs(self._state_dir, analysis.index, self.joint.last_free_dofs)
         self._between_cycles = True
@@ -247,6 +250,18 @@ class ContactNode(Node):
         if self._cycles.empty():
             self._publish_deferred()
         self.cycles_out += 1
+
+    def _locate_next(self) -> None:
+        """The next cycle, if it is framed already, to the workers to locate while this cycle's
+        wear is summed (knee_wear_core.run.ahead): it waits for that wear only for its pressures."""
+        if self._pool is None or not hasattr(self._pool, 'locate'):
+            return
+        with self._cycles.mutex:
+            following = self._cycles.queue[0] if self._cycles.queue else None
+        if following is not None:
+            cycle = pipeline.analysis_to_cycle(self.config, following)
+            if self._pool.locate(self.joint, cycle):
+                self._ahead = (following, cycle)
 
     def between_cycles(self) -> bool:
         """A cycle's results are going out and the next cycle, framed already, waits for the damage

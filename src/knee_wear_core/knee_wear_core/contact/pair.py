@@ -15,7 +15,7 @@ from ..geometry.surfaces import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
 from .nearby import Nearby
-from .raycast import ENGINES, PROXIMITIES, Probe, make_engine, probe, probe_nearest, recast
+from .raycast import ENGINES, PROXIMITIES, Hits, Probe, make_engine, nearest_hits, probe, probe_from_hits, recast
 from ..geometry.transforms import axis_angle_matrix, homogeneous
 
 FREE_DOFS = ('si', 'vv', 'ml')
@@ -173,14 +173,20 @@ class ContactPair:
             delta[hit] += self.target_layer.damage_mm[target_face[hit]]
         return h, delta
 
-    def evaluate(self, pose: np.ndarray) -> FrameResult:
-        """Kinematic mode: the whole pose is prescribed."""
+    def locate(self, pose: np.ndarray):
+        """Kinematic mode's geometry at a prescribed pose, before any pressure: the elements' rays
+        and what they meet, which no damage changes (Hits with bounded rays, else a Probe)."""
         check_pose(pose)
         if self.proximity == 'nearest':
-            found = probe_nearest(self.elements.centres_mm, self.elements.normals, self.engine, pose,
-                                  self.max_proximity_mm, self.nearby.rows(pose))
-        else:
-            found = probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
+            return nearest_hits(self.elements.centres_mm, self.elements.normals, self.engine, pose,
+                                self.max_proximity_mm, self.nearby.rows(pose))
+        return probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
+
+    def evaluate(self, pose: np.ndarray, located=None) -> FrameResult:
+        """Kinematic mode: the whole pose is prescribed. located: locate(pose), if found before."""
+        found = located if located is not None else self.locate(pose)
+        if isinstance(found, Hits):
+            found = probe_from_hits(found)
         hit = np.flatnonzero(found.target_face >= 0)  # only these can press: a miss's strain is 0 (a few %)
         h, delta = self.layer(found.target_face[hit], hit)
         p = np.zeros(len(self.elements))

@@ -239,15 +239,47 @@ facing, at a depth in (0, max). The two agree where the normal line crosses the 
 it crosses twice (an edge of one cartilage through a ridge of the other), they differ."""
 
 
+@dataclass
+class Hits:
+    """What a bounded probe found, its hits only: the few per cent of a natural knee's elements
+    that meet the target, kept compact where a frame's contact is found ahead of its pressures
+    (joint.paired.PairedJoint.locate_frames). Probe.from_hits gives the full per-element Probe."""
+
+    count: int                    # elements of the casting surface
+    rows: np.ndarray              # (k,) the elements hit
+    depth_mm: np.ndarray          # (k,) their interpenetration
+    target_face: np.ndarray       # (k,)
+    target_points_mm: np.ndarray  # (k, 3) target frame
+    target_normals_local: np.ndarray   # (k, 3)
+    ray_directions: np.ndarray    # (k, 3) target frame
+
+
+def probe_from_hits(hits: Hits) -> Probe:
+    """The Probe of the elements: misses everywhere but at the hits; the ray arrays hold the hits'
+    rays (a bounded ray predicts nothing later)."""
+    n = hits.count
+    points, target_normals = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
+    points[hits.rows], target_normals[hits.rows] = hits.target_points_mm, hits.target_normals_local
+    depth, target_face = np.full(n, -np.inf), np.full(n, -1, dtype=np.int64)
+    depth[hits.rows], target_face[hits.rows] = hits.depth_mm, hits.target_face
+    origins = hits.target_points_mm - hits.depth_mm[:, None] * hits.ray_directions
+    return Probe(depth, target_face, points.T, target_normals.T, origins.T, hits.ray_directions.T)
+
+
 def probe_nearest(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target_pose: np.ndarray,
                   max_mm: float, rows: np.ndarray | None = None) -> Probe:
     """OpenSim-JAM's proximity of each element (PROXIMITIES): one ray per element, cast from its
     centre along -normal and stopped at max_mm; misses (and gaps) have no target.
 
     rows: cast only these elements (contact.nearby: the others cannot reach the target); the
-    rest are misses. The ray arrays hold the rows' rays (a bounded ray predicts nothing later).
-    The rays are worked on as (k, 3) rows, the layout Embree reads, and only the hits' as more:
-    a natural knee's frame casts some 23,000 rays, of which a third hit."""
+    rest are misses."""
+    return probe_from_hits(nearest_hits(centres_mm, normals, engine, target_pose, max_mm, rows))
+
+
+def nearest_hits(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine, target_pose: np.ndarray,
+                 max_mm: float, rows: np.ndarray | None = None) -> Hits:
+    """probe_nearest's hits. The rays are worked on as (k, 3) rows, the layout Embree reads, and
+    only the hits' as more: a natural knee's frame casts some 23,000 rays, of which a third hit."""
     n = len(normals)
     rows = np.arange(n) if rows is None else rows
     rotation = target_pose[:3, :3]
@@ -260,10 +292,4 @@ def probe_nearest(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine
     t = (engine.plane_offsets[faces] - dot_rows(start, m)) / dot_rows(m, ray)
     keep = (t > 0) & (t < max_mm)
     hit, faces, m, ray, start, t = hit[keep], faces[keep], m[keep], ray[keep], start[keep], t[keep]
-    hit = rows[hit]
-    points, target_normals = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
-    points[hit] = start + t[:, None] * ray
-    target_normals[hit] = m
-    depth, target_face = np.full(n, -np.inf), np.full(n, -1, dtype=np.int64)
-    depth[hit], target_face[hit] = t, faces
-    return Probe(depth, target_face, points.T, target_normals.T, origins.T, directions.T)
+    return Hits(n, rows[hit], t, faces, start + t[:, None] * ray, m, ray)

@@ -120,18 +120,19 @@ class PairedJoint:
         """As Joint.assemble: the velocities come with the results (SurfaceFrames.from_results)."""
         return Joint.assemble(self, cycle, parts, stacked)
 
-    def run_frames(self, cycle: Cycle, frames: range, start=None) -> dict[str, list[FrameResult]]:
+    def run_frames(self, cycle: Cycle, frames: range, start=None, located=None) -> dict[str, list[FrameResult]]:
         """Per surface its FrameResult at each of the frames, the pairs it casts in merged, with
-        its sliding velocity. start: load mode's free DOFs to begin from."""
-        return self._frames(cycle, frames, start, velocities=True)
+        its sliding velocity. start: load mode's free DOFs to begin from; located: the frames'
+        locate_frames, found before."""
+        return self._frames(cycle, frames, start, velocities=True, located=located)
 
     def frame_results(self, cycle: Cycle) -> dict[str, FrameResult]:
         """Per surface its FrameResult at the cycle's first frame, the pairs' pressures summed
         (`knee-sim contact --experiment`: one instant, no sliding velocity)."""
         return {name: rows[0] for name, rows in self._frames(cycle, range(1), None, velocities=False).items()}
 
-    def _frames(self, cycle: Cycle, frames: range, start, velocities: bool) -> dict[str, list[FrameResult]]:
-        per_side = self.side_frames(cycle, frames, start)
+    def _frames(self, cycle: Cycle, frames: range, start, velocities: bool, located=None) -> dict[str, list[FrameResult]]:
+        per_side = self.side_frames(cycle, frames, start, located)
         rates = [self._rates(cycle, side, per_side[k]) for k, side in enumerate(self.sides)] if velocities else None
         out = {}
         for surface in self.surfaces:
@@ -160,24 +161,48 @@ class PairedJoint:
             poses = np.array([invert(p) for p in given]) if side.reverse else given
         return pose_rates(cycle.times_s, poses, cycle.period_s)
 
-    def side_frames(self, cycle: Cycle, frames: range, start=None) -> list[list[FrameResult]]:
+    def side_frames(self, cycle: Cycle, frames: range, start=None, located=None) -> list[list[FrameResult]]:
         """Per side, its FrameResult at each frame: the primary pair solved (load mode) or
-        prescribed, every other pair prescribed; reverse sides at the inverse solved pose."""
+        prescribed, every other pair prescribed; reverse sides at the inverse solved pose.
+        located: locate_frames(cycle, frames), if found before (kinematic cycles)."""
         out = [[] for _ in self.sides]
         guess, rays = start, None
-        for i in frames:
+        for j, i in enumerate(frames):
             solved = {}
             for k, side in enumerate(self.sides):
+                found = located[j][k] if located is not None and j < len(located) else None
                 if side.reverse:
-                    result = side.pair.evaluate(invert(solved[side.pair_name]))
+                    result = side.pair.evaluate(invert(solved[side.pair_name]), found)
                 elif k == 0 and cycle.load_mode:
                     result = side.pair.solve_load(cycle.poses[i], float(cycle.axial_force_n[i]), free=self.free,
                                                   medial_fraction=self.medial_fraction, start=guess, rays=rays)
                     guess, rays, result.rays = result.free_dofs, result.rays, None
                 else:
-                    result = side.pair.evaluate(pair_pose(cycle, side.pair_name, i, k == 0))
+                    result = side.pair.evaluate(pair_pose(cycle, side.pair_name, i, k == 0), found)
                 solved.setdefault(side.pair_name, result.pose)
                 out[k].append(result)
+        return out
+
+    def locates(self, cycle: Cycle) -> bool:
+        """Whether a cycle's contact can be found ahead of its damage: every pose is prescribed."""
+        return not cycle.load_mode
+
+    def locate_frames(self, cycle: Cycle, frames: range, until=None) -> list[list]:
+        """Per frame, per side, ContactPair.locate at the frame's poses: the part of the contact no
+        damage changes, which a pool finds for the next cycle while the last one's wear is summed
+        (run.parallel.ContactPool.locate); run_frames(..., located=) finishes it, the same numbers.
+        until: called before each frame; True stops there (the first frames' are given back)."""
+        require(self.locates(cycle), 'a cycle solved in load mode cannot be located ahead')
+        out = []
+        for i in frames:
+            if until is not None and until():
+                break
+            poses = {}
+            for k, side in enumerate(self.sides):
+                if not side.reverse:
+                    poses[side.pair_name] = np.asarray(pair_pose(cycle, side.pair_name, i, k == 0), float)
+            out.append([side.pair.locate(invert(poses[side.pair_name]) if side.reverse else poses[side.pair_name])
+                        for side in self.sides])
         return out
 
 

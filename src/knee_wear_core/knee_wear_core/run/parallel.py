@@ -76,7 +76,9 @@ class ContactPool:
         self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
         # the segments of the cycle in flight claimed so far; made spawn-ready, since a replacement
         # worker is spawned if this process has threads by then (a fork context's lock cannot be sent)
-        self._claims = multiprocessing.get_context('spawn').Value('i', 0)
+        from .ahead import Claims
+        self._claims = Claims()
+        self._located, self._token = None, 0   # (cycle, token) handed out to locate ahead (locate)
         self._connections, self._processes = [None] * workers, [None] * workers
         self._recipe, self._cycle = recipe, None   # what a replacement worker is given
         for index in range(workers):
@@ -143,7 +145,9 @@ class ContactPool:
             slab.write_damage(spec, shared[1], damage)
             damage = None  # the workers read it from the file
         starts = joint.segment_starts(cycle)
-        self._cycle = (joint.recipe, cycle, starts, damage, spec)
+        token = self._located[1] if self._located is not None and self._located[0] is cycle else None
+        self._located = None
+        self._cycle = (joint.recipe, cycle, starts, damage, spec, token)
         self._hand_out(parts)
         if self._made.get(key, 0) <= slab.CycleFiles.KEPT and not self._cycle_files().has_free(key):
             self._make_spare(key)  # while the workers solve: reserving a file zeroes it (190 MB a natural knee's cycle)
@@ -165,6 +169,25 @@ class ContactPool:
             shared = None   # only the arrays hold it now
             return joint.assemble(cycle, done, rows)
         return finish
+
+    def locate(self, joint, cycle) -> bool:
+        """Begin finding the cycle's contact that no damage changes (run.ahead), on the workers now,
+        while the caller sums the last cycle's wear; submit_cycle of this same cycle then finishes
+        it. False (nothing begun) for a joint or cycle that cannot be located ahead, or while a
+        cycle is in flight."""
+        from ..joint.model import segments
+        if joint.recipe is None or not getattr(joint, 'locates', lambda c: False)(cycle) or \
+                any(self._pending.values()):
+            return False
+        if not self._warmed:
+            self.warm(joint.recipe)
+        self._token += 1
+        self._located = (cycle, self._token)
+        parts = segments(len(cycle))
+        self._claims.reset_located(len(parts))
+        for connection in self._connections:
+            _send(connection, ('locate', joint.recipe, cycle, parts, self._token))
+        return True
 
     def _take_spare(self, key):
         """The file made ahead for a cycle of this layout, or one back from an earlier cycle and
@@ -191,12 +214,11 @@ class ContactPool:
 
     def _hand_out(self, parts: list) -> None:
         """The cycle's segments `parts` to every worker, which claim them one by one."""
-        recipe, cycle, starts, damage, spec = self._cycle
-        with self._claims.get_lock():   # no worker is claiming: every one reported the last cycle done
-            self._claims.value = 0
+        recipe, cycle, starts, damage, spec, token = self._cycle
+        self._claims.reset(len(parts))   # no worker is claiming: every one reported the last cycle done
         for connection in self._connections:
             self._pending[connection] = True
-            _send(connection, ('cycle', recipe, cycle, parts, starts, damage, spec))
+            _send(connection, ('cycle', recipe, cycle, parts, starts, damage, spec, token))
 
     def _collect(self, parts: list) -> list:
         """Every segment's results, in segment order; a worker's error is raised here.
@@ -269,7 +291,8 @@ class ContactPool:
             connection.close()
         self._pending.clear()
         self._painters.shutdown()
-        _unlink_counter(self._claims)
+        for shared in (self._claims.claimed, self._claims.locating):
+            _unlink_counter(shared)
 
 
 def _unlink_counter(claims) -> None:
@@ -300,7 +323,9 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
     _ignore_stop_signals(signal.SIGTERM)
     os.nice(NICENESS)
     from . import slab
+    from .ahead import Located
     from ..experiments import studies  # noqa: F401  (the engines' imports are most of a cold start)
+    located = Located()
     while True:
         try:
             kind, *message = connection.recv()
@@ -312,8 +337,12 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
             if message[0] is not None:  # the BVHs and culls too, built now rather than in the first frame
                 warm_joint(joint_for(message[0]))
             continue
-        recipe, cycle, parts, starts, damage, spec = message
-        claimed, loaded = _claim(claims), False
+        if kind == 'locate':
+            _locate(located, claims, index, connection.poll, *message)
+            continue
+        recipe, cycle, parts, starts, damage, spec, token = message
+        found, mine, others = located.take(token, parts, claims, index)
+        claimed, loaded = claims.claim(len(parts), mine, others), False
         if claimed >= len(parts):
             connection.send(('none', None, None, True))
         while claimed < len(parts):
@@ -323,11 +352,30 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
                 if not loaded:  # the cycle's damage, once, however many segments this worker solves
                     joint.set_damage(damage if damage is not None else slab.read_damage(spec))
                     loaded = True
-                reply = ('done', part, _run_segment(joint, cycle, part, starts.get(part.start), spec))
+                reply = ('done', part, _run_segment(joint, cycle, part, starts.get(part.start), spec,
+                                                    found.pop(part.start, None)))
             except Exception as error:  # the parent raises it; a worker keeps serving
                 reply = ('error', part, _picklable(error))
-            claimed = _claim(claims)  # before replying: the last reply means this worker claims no more
+            claimed = claims.claim(len(parts), mine, others)  # before replying: the last reply means it claims no more
             connection.send((*reply, claimed >= len(parts)))
+
+
+def _locate(located, claims, index: int, waiting, recipe, cycle, parts, token) -> None:
+    """A worker: find the contact of the segments it claims of a cycle handed out ahead (run.ahead),
+    until a message is waiting (waiting(): the cycle itself has come, and with it the damage; what
+    is not found by then is solved as usual). A failure is left for the cycle itself to raise."""
+    located.begin(token, parts)
+    joint = joint_for(recipe)
+    claimed = claims.claim_to_locate(len(parts), index)
+    while claimed < len(parts):
+        part = parts[claimed]
+        try:
+            located.frames[part.start] = joint.locate_frames(cycle, part, until=waiting)
+        except Exception:
+            claims.located_by[claimed] = 0
+        if waiting():
+            return
+        claimed = claims.claim_to_locate(len(parts), index)
 
 
 def _discard(spare) -> None:
@@ -336,14 +384,6 @@ def _discard(spare) -> None:
         from . import slab
         slab.release(spare[1][0])
         spare[1][1].close()
-
-
-def _claim(claims) -> int:
-    """The index of the next segment nobody has claimed (past the last: none is left)."""
-    with claims.get_lock():
-        index = claims.value
-        claims.value = index + 1
-    return index
 
 
 def _picklable(error: Exception) -> Exception:
@@ -390,10 +430,12 @@ def warm_joint(joint) -> None:
             pair.nearby  # noqa: B018
 
 
-def _run_segment(joint, cycle, part: range, start, spec=None):
-    """start: the free DOFs to begin from (Joint.segment_starts); spec: the cycle's shared file."""
+def _run_segment(joint, cycle, part: range, start, spec=None, located=None):
+    """start: the free DOFs to begin from (Joint.segment_starts); spec: the cycle's shared file;
+    located: the segment's contact found ahead (PairedJoint.locate_frames)."""
     from . import slab
-    results = joint.run_frames(cycle, part, start)
+    results = joint.run_frames(cycle, part, start) if located is None else \
+        joint.run_frames(cycle, part, start, located=located)
     if spec is not None:
         slab.write_rows(spec, part, results)  # the per-element arrays go back through the file
     return results

@@ -1,0 +1,80 @@
+"""Segments claimed by the pool's workers, and the contact they found ahead of a cycle's damage.
+
+In a progressive run the next cycle waits for the wear of the last one: while the wear is summed
+and sent back (a third of a second a natural-knee step, in the parent), the workers would idle.
+Most of a kinematic frame's contact does not depend on the damage at all: where each element's
+ray meets the other surface (joint.paired.PairedJoint.locate_frames, 56 % of a natural knee's
+frame). So the pool hands out the next cycle as soon as it is framed, and the workers find that
+part of its segments then (ContactPool.locate); when the damage comes, each worker finishes first
+the segments it located itself, then those nobody located, and last those another worker holds,
+so little is found twice. The numbers are those of solving the cycle in one go, bit for bit.
+"""
+import multiprocessing
+
+MOST_SEGMENTS = 64
+"""The most segments a cycle is handed out in (joint.model.SEGMENTS are fewer)."""
+
+
+class Claims:
+    """Shared flags of the segments handed out (claimed or not), a counter of the segments being
+    located and who located each; made spawn-ready, since a replacement worker may be spawned."""
+
+    def __init__(self):
+        context = multiprocessing.get_context('spawn')
+        self.claimed = context.Array('b', MOST_SEGMENTS)
+        self.located_by = context.Array('b', MOST_SEGMENTS, lock=False)   # worker index + 1, 0: nobody
+        self.locating = context.Value('i', 0)
+
+    def reset(self, count: int) -> None:
+        """Before a cycle's segments go out; no worker is claiming (every one reported the last done)."""
+        if count > MOST_SEGMENTS:
+            raise ValueError(f'a cycle in {count} segments: at most {MOST_SEGMENTS}')
+        with self.claimed.get_lock():
+            self.claimed[:count] = bytes(count)
+
+    def reset_located(self, count: int) -> None:
+        with self.locating.get_lock():
+            self.locating.value = 0
+            self.located_by[:count] = bytes(count)
+
+    def claim(self, count: int, mine=(), others=()) -> int:
+        """The index of the next unclaimed segment of `count` (count: none is left): the worker's
+        own located ones (`mine`) first, those another worker located (`others`) last."""
+        with self.claimed.get_lock():
+            for index in (*mine, *(i for i in range(count) if i not in mine and i not in others), *others):
+                if not self.claimed[index]:
+                    self.claimed[index] = 1
+                    return index
+        return count
+
+    def claim_to_locate(self, count: int, worker: int) -> int:
+        with self.locating.get_lock():
+            index = self.locating.value
+            self.locating.value = index + 1
+        if index < count:
+            self.located_by[index] = worker + 1
+        return index
+
+
+class Located:
+    """A worker's contact found ahead: of one cycle (its token), per segment start."""
+
+    def __init__(self):
+        self.token, self.parts, self.frames = None, [], {}
+
+    def begin(self, token: int, parts: list) -> None:
+        self.token, self.parts, self.frames = token, parts, {}
+
+    def take(self, token, parts: list, claims: Claims, worker: int) -> tuple[dict, list, list]:
+        """(frames found per segment start, indices of parts this worker located, indices another
+        located) for a cycle of this token; nothing for another cycle. Forgets them."""
+        if token is None or token != self.token:
+            self.begin(None, [])
+            return {}, [], []
+        frames, theirs = self.frames, {p.start for i, p in enumerate(self.parts)
+                                      if claims.located_by[i] not in (0, worker + 1)}
+        self.begin(None, [])
+        mine = sorted((i for i, part in enumerate(parts) if part.start in frames),
+                      key=lambda i: -len(frames[parts[i].start]))   # the most found first
+        others = [i for i, part in enumerate(parts) if part.start in theirs and part.start not in frames]
+        return frames, mine, others
