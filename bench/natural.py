@@ -2,12 +2,15 @@
 real-time factor (bag seconds analysed per wall second; target >= 1), its transport overhead (run
 wall / simulate wall) and the elements per frame, plus where one cycle's time goes.
 
-Run: .venv/bin/python bench/natural.py [--repeats N]. Each repeat runs `knee-sim simulate` and
-`knee-sim run` on bags/lenhart2015_natural_gait with no flag but --out (the bag names its
-experiment) on a private ROS domain, and the same-run baseline: `knee-sim simulate --set
-contact_workers=0`, every cycle solved in the calling process; the medians are reported. The
-machine is shared: compare ratios within one run (in_process_over_run: how many times faster
-knee-sim run is than the engines alone in one process), not wall times across runs.
+Run: .venv/bin/python bench/natural.py [--repeats N] [--rate R]. Each repeat runs `knee-sim
+simulate` and `knee-sim run --rate R` (default 32) on bags/lenhart2015_natural_gait with no other
+flag but --out (the bag names its experiment) on a private ROS domain, and the same-run baseline:
+`knee-sim simulate --set contact_workers=0`, every cycle solved in the calling process; the
+medians are reported. As in bench/graph.py, the rate only sets how fast the bag may be read: the
+graph paces the replay itself (two cycles framed ahead at most), so the factor is the graph's own
+speed; at rate 1 a replay of 12.4 s of bag can never take less than 12.4 s. The machine is shared:
+compare ratios within one run (in_process_over_run: how many times faster knee-sim run is than
+the engines alone in one process), not wall times across runs.
 """
 import argparse
 import json
@@ -24,12 +27,13 @@ from common import emit
 
 REPO = Path(__file__).resolve().parents[1]
 BAG = REPO / 'bags' / 'lenhart2015_natural_gait'
+KNEE_SIM = Path(sys.executable).with_name('knee-sim')   # as users run it
 
 
 def timed(command: str, out: Path, *extra: str) -> tuple[float, dict]:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(100 + random.randrange(100)))
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, '-m', 'knee_sim_ros.cli', command, str(BAG), '--out', str(out), *extra],
+    done = subprocess.run([str(KNEE_SIM), command, str(BAG), '--out', str(out), *extra],
                           env=env, capture_output=True, text=True, timeout=3600)
     wall = time.perf_counter() - start
     if done.returncode != 0:
@@ -55,13 +59,14 @@ def elements_per_frame() -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--repeats', type=int, default=1)
+    parser.add_argument('--rate', type=float, default=32.0, help='replay rate of knee-sim run (default 32)')
     args = parser.parse_args()
     sizes = elements_per_frame()
     sims, runs, alone, equal = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
             sim_wall, sim = timed('simulate', Path(tmp) / f'sim{k}')
-            run_wall, run = timed('run', Path(tmp) / f'run{k}')
+            run_wall, run = timed('run', Path(tmp) / f'run{k}', '--rate', str(args.rate))
             alone_wall, single = timed('simulate', Path(tmp) / f'alone{k}', '--set', 'contact_workers=0')
             same = all(same_summary(other, sim) for other in (run, single))
             sims.append(sim_wall), runs.append(run_wall), alone.append(alone_wall)
@@ -79,7 +84,7 @@ def main() -> None:
           'in_process_over_run': alone_wall / run_wall, 'in_process_simulate_wall_s': alone_wall,
           'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'bag_time_s': bag_time, 'steps': run['steps'],
           'elements_per_frame': sizes['elements'], 'rays_per_frame': sizes['rays'],
-          'summaries_equal': all(equal), 'repeats': args.repeats})
+          'summaries_equal': all(equal), 'repeats': args.repeats, 'rate': args.rate})
 
 
 if __name__ == '__main__':

@@ -66,5 +66,5 @@ def console_main() -> None:
     os._exit(code)
 
 
-if __name__ == '__main__':
-    sys.exit(main())
+if __name__ == '__main__':   # python -m knee_sim_ros.cli: as the executable
+    console_main()

@@ -60,6 +60,8 @@ class ContactNode(Node):
         # contact in worker processes, not under our GIL; they start up while this joint is built
         self._pool = pipeline.contact_pool(self.config) if pool is None else pool
         self.joint = pipeline.build_joint(self.config)
+        if self._pool is not None and hasattr(self._pool, 'reserve'):
+            self._pool.reserve(self.joint, self.config.frames_per_cycle)   # the first cycle's file, made meanwhile
         if self.first_cycle and self._state_dir:  # resumed: the cycle before began the segments
             self.joint.last_free_dofs = checkpoint.load_free_dofs(self._state_dir, self.first_cycle - 1)
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}

@@ -73,6 +73,7 @@ class ContactPool:
         self._slabs = set()      # the files of cycles being solved
         self._spare = None       # (layout key, slab.create's result) made ahead for the next cycle
         self._files, self._made = None, {}   # slab.CycleFiles: the files back from their cycles; files made per layout
+        self._reserving = None   # the thread making the first cycle's file (reserve)
         self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
         # the segments of the cycle in flight claimed so far; made spawn-ready, since a replacement
         # worker is spawned if this process has threads by then (a fork context's lock cannot be sent)
@@ -136,8 +137,7 @@ class ContactPool:
             self.warm(joint.recipe)
         damage = {s.name: (s.elements.wear_depth_mm, s.elements.creep_mm) for s in joint.surfaces}
         parts = segments(len(cycle))
-        key = (len(cycle), tuple((s.name, len(s.elements)) for s in joint.surfaces),
-               tuple(getattr(joint, 'per_element', slab.PER_ELEMENT).items()))   # joint.paired keeps fewer
+        key = _layout_key(joint, len(cycle))
         shared = self._take_spare(key)
         spec = shared[0] if shared is not None else None
         if spec is not None:
@@ -189,9 +189,21 @@ class ContactPool:
             _send(connection, ('locate', joint.recipe, cycle, parts, self._token))
         return True
 
+    def reserve(self, joint, frames: int) -> None:
+        """Make the first cycle's file now, on a thread of its own (the kernel zeroes its pages, 0.15 s
+        a natural knee's, while the caller sets up its graph), rather than as the first cycle is handed out."""
+        import threading
+        if self._spare is None and self._reserving is None:
+            key = _layout_key(joint, frames)
+            self._reserving = threading.Thread(target=self._make_spare, args=(key,), name='cycle file', daemon=True)
+            self._reserving.start()
+
     def _take_spare(self, key):
         """The file made ahead for a cycle of this layout, or one back from an earlier cycle and
         free, or a new one (slab.create)."""
+        if self._reserving is not None:
+            self._reserving.join()
+            self._reserving = None
         spare, self._spare = self._spare, None
         if spare is not None and spare[0] == key:
             return spare[1]
@@ -272,6 +284,9 @@ class ContactPool:
     def close(self) -> None:
         """Stop the workers; one still solving a cycle nobody finished is ended at once."""
         from . import slab
+        if self._reserving is not None:
+            self._reserving.join()
+            self._reserving = None
         for spec in list(self._slabs):  # cycles begun and never finished
             slab.release(spec)
         _discard(self._spare)
@@ -419,15 +434,30 @@ def joint_for(recipe):
     return _joints[recipe]
 
 
-def warm_joint(joint) -> None:
+def _layout_key(joint, frames: int) -> tuple:
+    """What a cycle's shared file is laid out by: frames, each surface's elements, the fields kept."""
+    from . import slab
+    return (frames, tuple((s.name, len(s.elements)) for s in joint.surfaces),
+            tuple(getattr(joint, 'per_element', slab.PER_ELEMENT).items()))   # joint.paired keeps fewer
+
+
+def warm_joint(joint, rays: bool = True) -> None:
     """Build what each pair the joint solves builds on first use: its ray engine (the target's
-    BVH) and, with bounded rays, its cull (contact.nearby). A natural knee has four sides,
+    BVH; rays) and, with bounded rays, its cull (contact.nearby). A natural knee has four sides,
     0.5 s of building that the first cycle waited for when only the primary's BVH was warmed."""
     pairs = [side.pair for side in joint.sides] if hasattr(joint, 'sides') else [s.pair for s in joint.surfaces]
     for pair in pairs:
-        pair.engine  # noqa: B018
+        if rays:
+            pair.engine  # noqa: B018
         if pair.proximity == 'nearest':
             pair.nearby  # noqa: B018
+
+
+def prebuild(recipe) -> None:
+    """In a command, before its workers are forked: the joint of this recipe and its culls built
+    here, so that forked workers begin with them and build only the BVHs (Embree's are not made
+    before a fork). The command's own nodes get copies of the same joint (pipeline.build_joint)."""
+    warm_joint(joint_for(recipe), rays=False)
 
 
 def _run_segment(joint, cycle, part: range, start, spec=None, located=None):
