@@ -48,7 +48,7 @@ def _run(args, stops) -> int:
     from knee_wear_core.run import pipeline  # noqa: F401 (studies: what build_joint and the workers use)
     from knee_wear_core.experiments import studies  # noqa: F401
     from knee_wear_core.errors import require
-    from knee_wear_core.run.report import start_pictures, write_outputs
+    from knee_wear_core.run.report import start_pictures, start_triangulations, write_outputs
 
     from . import outcome
     from ..live import graph as live_graph
@@ -71,6 +71,7 @@ def _run(args, stops) -> int:
         progress = Progress('run', job.config.step_count)
         pool = early.match(job.config)
         graph = Graph(job, pool, first_cycle=first)
+        triangulations = start_triangulations(graph.wear.joint, pool)   # on the painters, idle meanwhile
         drawing, why, live = None, None, None
         try:
             per_pass = pipeline.cycles_in_bag(job.bag, job.config)
@@ -82,7 +83,8 @@ def _run(args, stops) -> int:
             stops.listen()
             why = graph.spin(progress, stops)
             if graph.wear.state.step >= job.config.step_count:  # the painters draw while the graph shuts down
-                drawing = start_pictures(job.out, graph.wear.joint, graph.wear.state, graph.curves, pool)
+                drawing = start_pictures(job.out, graph.wear.joint, graph.wear.state, graph.curves, pool,
+                                         triangulations)
         finally:
             stops.raising = False
             progress.close()

@@ -44,7 +44,7 @@ def _simulate(args, stops) -> int:
     start = time.perf_counter()
     from knee_wear_core.run import checkpoint, pipeline  # noqa: F401 (studies: what build_joint and the workers use)
     from knee_wear_core.experiments import studies  # noqa: F401
-    from knee_wear_core.run.report import write_outputs
+    from knee_wear_core.run.report import start_triangulations, write_outputs
     from knee_wear_core.run.vtp_maps import write_step
 
     from . import outcome
@@ -61,6 +61,7 @@ def _simulate(args, stops) -> int:
         from .progress import Progress
         begun = outcome.begin(job, args)
         pool = early.match(job.config)
+        triangulations = start_triangulations(job.joint, pool)   # on the painters, idle meanwhile
         progress = Progress('simulate', job.config.step_count)
         freeze_heap()
         steps = pipeline.Outcome(begun or pipeline.initial_state(job.joint), 0)
@@ -93,7 +94,7 @@ def _simulate(args, stops) -> int:
         if not summary['complete']:
             return outcome.report('simulate', job.out, summary, why, stops.signum, outcome.keep(job.out, summary))
         curves = steps.cycle_summaries[-1] if steps.cycle_summaries else None
-        written = write_outputs(job.out, job.joint, steps.state, summary, curves, pool)
+        written = write_outputs(job.out, job.joint, steps.state, summary, curves, pool, triangulations=triangulations)
         from knee_wear_core.studies.execute import PARAMETERS, parameters_json
         (job.out / PARAMETERS).write_bytes(parameters_json(job.bag.path, job.config))
         written.append(job.out / PARAMETERS)

@@ -32,14 +32,14 @@ def write_json(path: Path, data: dict) -> None:
 
 
 def write_outputs(out_dir, joint: Joint, state: WearState, summary: dict, cycle_curves: dict | None,
-                  pool=None, drawing=None) -> list[Path]:
+                  pool=None, drawing=None, triangulations=None) -> list[Path]:
     """summary.json, worn_<surface>.stl, damage/peak-pressure maps and cycle curves as PNG.
 
     pool: a ContactPool whose painter processes draw the pictures side by side while this
     process writes the rest (they have imported the plotting stack during the run).
     drawing: start_pictures' call for these pictures, begun earlier (then pool is not used)."""
     out = Path(out_dir)
-    drawing = drawing or start_pictures(out, joint, state, cycle_curves, pool)
+    drawing = drawing or start_pictures(out, joint, state, cycle_curves, pool, triangulations)
     written = [out / 'summary.json']
     if cycle_curves:
         summary = {**summary, 'last_cycle': cycle_figures(cycle_curves)}
@@ -62,44 +62,83 @@ def cycle_figures(cycle_curves: dict) -> dict:
             for name, c in cycle_curves.items()}
 
 
-def start_pictures(out_dir, joint: Joint, state: WearState, cycle_curves: dict | None, pool=None):
+def start_triangulations(joint: Joint, pool) -> dict:
+    """Each surface's map triangulation (map_triangles), begun on the pool's painters now, idle
+    through most of a run: a natural femur's took 0.14 s of each of its two maps at the end.
+    Returns surface name -> the call that gives it (empty without a pool)."""
+    if pool is None:
+        return {}
+    drawings = {s.name: pool.submit_call(map_triangles, s.elements, s.pair.casting.medial_direction)
+                for s in joint.surfaces}
+    return {name: drawing.result for name, drawing in drawings.items()}
+
+
+def start_pictures(out_dir, joint: Joint, state: WearState, cycle_curves: dict | None, pool=None,
+                   triangulations: dict | None = None):
     """Begin drawing the PNGs on the pool's painters; returns the call that waits for their
     paths (which draws them here when there is no pool). A command can close its graph
-    meanwhile."""
+    meanwhile. triangulations: start_triangulations' calls, begun earlier."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    calls = pictures(out, joint, state, cycle_curves)
+    calls = pictures(out, joint, state, cycle_curves, {name: get() for name, get in (triangulations or {}).items()})
     if pool is None:
         return lambda: [function(*args) for function, args in calls]
     drawings = [pool.submit_call(function, *args) for function, args in calls]
     return lambda: [drawing.result() for drawing in drawings]
 
 
-def pictures(out: Path, joint: Joint, state: WearState, cycle_curves: dict | None) -> list[tuple]:
-    """(function, arguments) of every PNG, plain data so that a worker process can draw it."""
+def pictures(out: Path, joint: Joint, state: WearState, cycle_curves: dict | None,
+             triangles: dict | None = None) -> list[tuple]:
+    """(function, arguments) of every PNG, plain data so that a worker process can draw it.
+    triangles: per surface its map_triangles, if found already."""
     calls = []
     for surface in joint.surfaces:
         medial = surface.pair.casting.medial_direction
+        mesh = (triangles or {}).get(surface.name)
         calls.append((surface_map, (out / f'damage_{surface.name}.png', surface.elements,
                                     state.surfaces[surface.name].damage_mm,
                                     f'{surface.name}: total damage after {state.cycles:,.0f} cycles', 'damage (mm)',
-                                    medial)))
+                                    medial, mesh)))
         curves = (cycle_curves or {}).get(surface.name)
         if curves is not None:
             calls.append((surface_map, (out / f'peak_pressure_{surface.name}.png', surface.elements,
                                         np.asarray(curves['peak_pressure_map_mpa']),
                                         f'{surface.name}: peak pressure over the last cycle', 'pressure (MPa)',
-                                        medial)))
+                                        medial, mesh)))
             calls.append((cycle_plot, (out / f'cycle_{surface.name}.png', surface.name, curves)))
     return calls
 
 
-def surface_map(path: Path, elements, values: np.ndarray, title: str, label: str, medial_direction=None) -> Path:
-    """The values over the surface seen along its mean normal; medial to the left where known."""
+def map_triangles(elements, medial_direction=None) -> np.ndarray:
+    """The triangles (Delaunay, over the element centres as surface_map lays them out) a map is drawn on."""
+    from matplotlib.tri import Triangulation
+    (horizontal, vertical), _ = _map_plane(elements, medial_direction)
+    return Triangulation(horizontal, vertical).triangles
+
+
+def surface_map(path: Path, elements, values: np.ndarray, title: str, label: str, medial_direction=None,
+                triangles=None) -> Path:
+    """The values over the surface seen along its mean normal; medial to the left where known.
+    triangles: map_triangles of these elements, if found already."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     from matplotlib.tri import Triangulation
+    (horizontal, vertical), (xlabel, ylabel) = _map_plane(elements, medial_direction)
+    figure, ax = plt.subplots(figsize=(7, 5), dpi=110)
+    shade = ax.tripcolor(Triangulation(horizontal, vertical, triangles), values, shading='gouraud', cmap='turbo')
+    ax.set_aspect('equal')
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    figure.colorbar(shade, ax=ax, label=label, fraction=0.05, pad=0.03)
+    figure.subplots_adjust(**MAP_MARGINS)
+    _save(figure, path)
+    return path
+
+
+def _map_plane(elements, medial_direction=None) -> tuple:
+    """((horizontal, vertical) of each element centre on the map plane, (x label, y label))."""
     axis = elements.normals.T @ elements.areas_mm2
     axis /= np.linalg.norm(axis)
     if medial_direction is not None:
@@ -110,17 +149,7 @@ def surface_map(path: Path, elements, values: np.ndarray, title: str, label: str
     else:
         along, across = _plane_basis(axis)
         xlabel = ylabel = 'mm'
-    horizontal, vertical = elements.centres_mm @ across, elements.centres_mm @ along
-    figure, ax = plt.subplots(figsize=(7, 5), dpi=110)
-    shade = ax.tripcolor(Triangulation(horizontal, vertical), values, shading='gouraud', cmap='turbo')
-    ax.set_aspect('equal')
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    figure.colorbar(shade, ax=ax, label=label, fraction=0.05, pad=0.03)
-    figure.subplots_adjust(**MAP_MARGINS)
-    _save(figure, path)
-    return path
+    return (elements.centres_mm @ across, elements.centres_mm @ along), (xlabel, ylabel)
 
 
 def _direction_label(direction: np.ndarray) -> str:
