@@ -48,12 +48,28 @@ def same_summary(got: dict, want: dict) -> bool:
 
 
 def elements_per_frame() -> dict:
-    """Rays cast per frame: every side of every pair casts one per element of its casting surface."""
-    from knee_wear_core.run.pipeline import PipelineConfig, build_joint
-    joint = build_joint(PipelineConfig(geometry='lenhart2015'))
-    per_side = {f'{s.pair.casting.name}->{s.pair.target.name}': len(s.pair.elements) for s in joint.sides}
+    """Per frame: every side of every pair has one ray per element of its casting surface, of which
+    it casts those the cull keeps (contact.nearby; the mean over the bag's first cycle)."""
+    from knee_wear_core.bagio import open_bag
+    from knee_wear_core.geometry.transforms import invert
+    from knee_wear_core.joint.paired import pair_pose
+    from knee_wear_core.run.pipeline import (PipelineConfig, analysis_to_cycle, build_joint, feed, make_framer,
+                                             pose_streams, topics)
+    config = PipelineConfig(geometry='lenhart2015')
+    joint, bag = build_joint(config), open_bag(BAG)
+    framer, streams = make_framer(config, bag.metadata), pose_streams(config)
+    cycle = next(analysis_to_cycle(config, a) for raw, msg in bag.decoded_messages(topics(config))
+                 for a in feed(framer, raw.channel.topic, msg, streams))
+    per_side, cast = {}, {}
+    for k, side in enumerate(joint.sides):
+        name = f'{side.pair.casting.name}->{side.pair.target.name}'
+        per_side[name] = len(side.pair.elements)
+        primary = side.pair_name == joint.sides[0].pair_name
+        poses = [pair_pose(cycle, side.pair_name, i, primary) for i in range(len(cycle))]
+        cast[name] = statistics.mean(len(side.pair.nearby.rows(invert(p) if side.reverse else p)) for p in poses)
     return {'surfaces': {s.name: len(s.elements) for s in joint.surfaces}, 'rays_per_frame': per_side,
-            'elements': sum(len(s.elements) for s in joint.surfaces), 'rays': sum(per_side.values())}
+            'elements': sum(len(s.elements) for s in joint.surfaces), 'rays': sum(per_side.values()),
+            'rays_cast': sum(cast.values()), 'rays_cast_per_side': cast}
 
 
 def main() -> None:
@@ -77,13 +93,15 @@ def main() -> None:
     period = float(open_bag(BAG).metadata['cycle_period_s'])
     bag_time = run['steps'] * period
     sim_wall, run_wall, alone_wall = statistics.median(sims), statistics.median(runs), statistics.median(alone)
-    print(f'elements {sizes["elements"]} ({sizes["surfaces"]}), rays per frame {sizes["rays"]}')
+    print(f'elements {sizes["elements"]} ({sizes["surfaces"]}), rays per frame {sizes["rays"]}, of which cast '
+          f'(kept by the cull) {sizes["rays_cast"]:.0f}')
     print(f'real-time factor {bag_time / run_wall:.3f} (target >= 1), transport overhead {run_wall / sim_wall:.2f}, '
           f'in one process / run {alone_wall / run_wall:.2f}')
     emit({'real_time_factor': bag_time / run_wall, 'transport_overhead': run_wall / sim_wall,
           'in_process_over_run': alone_wall / run_wall, 'in_process_simulate_wall_s': alone_wall,
           'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'bag_time_s': bag_time, 'steps': run['steps'],
           'elements_per_frame': sizes['elements'], 'rays_per_frame': sizes['rays'],
+          'rays_cast_per_frame': sizes['rays_cast'],
           'summaries_equal': all(equal), 'repeats': args.repeats, 'rate': args.rate})
 
 

@@ -55,13 +55,10 @@ def _run(args, stops) -> int:
     from ..live.server import parse_address
     if args.live:
         parse_address(args.live)  # a bad address is refused before the run begins
-    from knee_wear_core.run.parallel import prebuild
-
     from .workers import EarlyPool
     from .setup import prepare
     args = outcome.resumed(args)
     job = prepare(args)
-    prebuild(pipeline.joint_recipe(job.config))  # the workers forked next begin with the joint
     with EarlyPool(args) as early:  # after those imports, before rclpy's: forked, the workers share them
         from ..nodes.entry import freeze_heap
         from .progress import Progress

@@ -49,13 +49,10 @@ def _simulate(args, stops) -> int:
 
     from . import outcome
     from .outcome import Interrupted
-    from knee_wear_core.run.parallel import prebuild
-
     from .workers import EarlyPool
     from .setup import prepare
     args = outcome.resumed(args)
     job = prepare(args)
-    prebuild(pipeline.joint_recipe(job.config))  # the workers forked next begin with the joint
     with EarlyPool(args) as early:  # after those imports: forked, the workers share them
         from ..nodes.entry import freeze_heap
         from .progress import Progress

@@ -453,13 +453,6 @@ def warm_joint(joint, rays: bool = True) -> None:
             pair.nearby  # noqa: B018
 
 
-def prebuild(recipe) -> None:
-    """In a command, before its workers are forked: the joint of this recipe and its culls built
-    here, so that forked workers begin with them and build only the BVHs (Embree's are not made
-    before a fork). The command's own nodes get copies of the same joint (pipeline.build_joint)."""
-    warm_joint(joint_for(recipe), rays=False)
-
-
 def _run_segment(joint, cycle, part: range, start, spec=None, located=None):
     """start: the free DOFs to begin from (Joint.segment_starts); spec: the cycle's shared file;
     located: the segment's contact found ahead (PairedJoint.locate_frames)."""
