@@ -6,7 +6,7 @@ Run: .venv/bin/python bench/natural.py [--repeats N] [--rate R]. Each repeat run
 simulate` and `knee-sim run --rate R` (default 32) on bags/lenhart2015_natural_gait with no other
 flag but --out (the bag names its experiment) on a private ROS domain, and the same-run baseline:
 `knee-sim simulate --set contact_workers=0`, every cycle solved in the calling process; the
-medians are reported. As in bench/graph.py, the rate only sets how fast the bag may be read: the
+medians are reported; --steady adds a 20-step run, for the steady-state factor. As in bench/graph.py, the rate only sets how fast the bag may be read: the
 graph paces the replay itself (two cycles framed ahead at most), so the factor is the graph's own
 speed; at rate 1 a replay of 12.4 s of bag can never take less than 12.4 s. The machine is shared:
 compare ratios within one run (in_process_over_run: how many times faster knee-sim run is than
@@ -76,13 +76,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--repeats', type=int, default=1)
     parser.add_argument('--rate', type=float, default=32.0, help='replay rate of knee-sim run (default 32)')
+    parser.add_argument('--steady', action='store_true',
+                        help='also run 20 steps, for the steady-state factor: bag time over the wall time the '
+                             '10 more cycles take (start-up, first cycle and pictures cancel out)')
     args = parser.parse_args()
     sizes = elements_per_frame()
-    sims, runs, alone, equal = [], [], [], []
+    sims, runs, alone, equal, longs = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
             sim_wall, sim = timed('simulate', Path(tmp) / f'sim{k}')
             run_wall, run = timed('run', Path(tmp) / f'run{k}', '--rate', str(args.rate))
+            if args.steady:
+                longs.append(timed('run', Path(tmp) / f'long{k}', '--rate', str(args.rate), '--steps', '20')[0])
             alone_wall, single = timed('simulate', Path(tmp) / f'alone{k}', '--set', 'contact_workers=0')
             same = all(same_summary(other, sim) for other in (run, single))
             sims.append(sim_wall), runs.append(run_wall), alone.append(alone_wall)
@@ -97,7 +102,14 @@ def main() -> None:
           f'(kept by the cull) {sizes["rays_cast"]:.0f}')
     print(f'real-time factor {bag_time / run_wall:.3f} (target >= 1), transport overhead {run_wall / sim_wall:.2f}, '
           f'in one process / run {alone_wall / run_wall:.2f}')
-    emit({'real_time_factor': bag_time / run_wall, 'transport_overhead': run_wall / sim_wall,
+    steady = {}
+    if longs:
+        extra = statistics.median(longs) - run_wall
+        steady = {'steady_state_real_time_factor': bag_time / extra if extra > 0 else float('nan'),
+                  'run_20_steps_walls_s': longs}
+        print(f'steady state: 10 more cycles take {extra:.2f} s, {steady["steady_state_real_time_factor"]:.2f} '
+              'times real time')
+    emit({**steady, 'real_time_factor': bag_time / run_wall, 'transport_overhead': run_wall / sim_wall,
           'in_process_over_run': alone_wall / run_wall, 'in_process_simulate_wall_s': alone_wall,
           'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'bag_time_s': bag_time, 'steps': run['steps'],
           'elements_per_frame': sizes['elements'], 'rays_per_frame': sizes['rays'],
