@@ -463,6 +463,21 @@ def test_a_cycle_that_comes_before_the_experiment_metadata_waits_for_it():
         assert wear.state.cycles == pytest.approx(1000 / wear.config.step_count)
 
 
+def test_flushing_worn_geometry_ends_when_the_geometry_thread_has_ended():
+    """A stop signal takes the context down, and the wear node's geometry thread with it, while
+    steps may still be queued: flush (the last step's) must not wait for them for ever."""
+    config = {'grid_per_compartment': 8, 'frames_per_cycle': 3, 'cycle_period_s': 1.0}
+    with ros_context() as (context, executor, nodes):
+        wear = add(executor, nodes, WearNode(context=context, parameter_overrides=parameters(**config)))
+        wear.stop()                     # the geometry thread ends, as when the context goes down
+        assert not wear._geometry_thread.is_alive()
+        wear._geometry.put((wear.state, 0))   # a step's geometry nobody will publish
+        done = threading.Event()
+        flushing = threading.Thread(target=lambda: (wear.flush(), done.set()), daemon=True)
+        flushing.start()
+        assert done.wait(5), 'flush waited for a thread that had ended'
+
+
 def test_a_context_shut_down_mid_playback_and_mid_cycle_ends_the_node_threads_quietly(monkeypatch):
     """What SIGINT does under `ros2 run`: rclpy shuts the context down before the nodes' stop() runs,
     while replay_node's thread is publishing at 1 kHz and contact_node's worker is inside a cycle."""

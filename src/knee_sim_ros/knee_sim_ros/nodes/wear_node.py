@@ -240,8 +240,13 @@ class WearNode(Node):
         self.last_published[self.pub[surface][kind].topic_name] = data
 
     def flush(self) -> None:
-        """Block until the worn geometry of every step so far is published."""
-        self._geometry.join()
+        """Block until the worn geometry of every step so far is published, or until the geometry
+        thread has ended (the context went down under it: a stop signal), which publishes no more.
+        (Queue.join waited for ever then: a SIGTERM as the last step came hung knee-sim run.)"""
+        thread, queued = getattr(self, '_geometry_thread', None), self._geometry
+        with queued.all_tasks_done:
+            while queued.unfinished_tasks and thread is not None and thread.is_alive():
+                queued.all_tasks_done.wait(0.05)
 
     def stop(self, drop_pending: bool = False) -> None:
         """End the geometry thread: after the steps queued, or (drop_pending) after the one it is on."""
