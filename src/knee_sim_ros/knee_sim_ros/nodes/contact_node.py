@@ -60,7 +60,7 @@ class ContactNode(Node):
         # contact in worker processes, not under our GIL; they start up while this joint is built
         self._pool = pipeline.contact_pool(self.config) if pool is None else pool
         self.joint = pipeline.build_joint(self.config)
-        if self._pool is not None and hasattr(self._pool, 'reserve'):
+        if self._pool is not None:
             self._pool.reserve(self.joint, self.config.frames_per_cycle)   # the first cycle's file, made meanwhile
         if self.first_cycle and self._state_dir:  # resumed: the cycle before began the segments
             self.joint.last_free_dofs = checkpoint.load_free_dofs(self._state_dir, self.first_cycle - 1)
@@ -256,7 +256,7 @@ class ContactNode(Node):
     def _locate_next(self) -> None:
         """The next cycle, if it is framed already, to the workers to locate while this cycle's
         wear is summed (knee_wear_core.run.ahead): it waits for that wear only for its pressures."""
-        if self._pool is None or not hasattr(self._pool, 'locate'):
+        if self._pool is None:
             return
         with self._cycles.mutex:
             following = self._cycles.queue[0] if self._cycles.queue else None

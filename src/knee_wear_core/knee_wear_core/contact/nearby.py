@@ -77,17 +77,47 @@ class TargetField:
         return self.lower_bound_mm[voxel @ self.strides] <= radius_mm
 
 
-_FIELDS = {}   # (triangles' bytes digest) -> the widest TargetField built for them
+class Kept:
+    """What was built for a mesh, by the digest of its arrays, shared by the pairs that cast onto
+    one mesh (a natural femur is the target of two); the last KEPT meshes', so a process that
+    builds joint after joint (a sweep's worker) holds no more."""
+
+    KEPT = 8
+
+    def __init__(self):
+        self._built = {}
+
+    def get(self, key):
+        value = self._built.pop(key, None)
+        if value is not None:
+            self._built[key] = value   # most recently used last
+        return value
+
+    def put(self, key, value):
+        self._built[key] = value
+        while len(self._built) > self.KEPT:
+            self._built.pop(next(iter(self._built)))
+        return value
+
+
+def content_key(*arrays) -> bytes:
+    import hashlib
+    digest = hashlib.blake2b(digest_size=16)
+    for array in arrays:
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.digest()
+
+
+_FIELDS = Kept()   # the widest TargetField built for a mesh's triangles
 
 
 def target_field(triangles_mm: np.ndarray, margin_mm: float) -> 'TargetField':
-    """A TargetField of these triangles reaching at least margin_mm, shared by the pairs that cast
-    onto one mesh (the first built wide enough serves the others)."""
-    import hashlib
-    key = hashlib.blake2b(np.ascontiguousarray(triangles_mm).tobytes(), digest_size=16).digest()
+    """A TargetField of these triangles reaching at least margin_mm (the first built wide enough
+    serves the other pairs that cast onto them)."""
+    key = content_key(triangles_mm)
     field = _FIELDS.get(key)
     if field is None or field.margin_mm < margin_mm:
-        field = _FIELDS[key] = TargetField(triangles_mm, margin_mm)
+        field = _FIELDS.put(key, TargetField(triangles_mm, margin_mm))
     return field
 
 

@@ -14,7 +14,7 @@ from ..errors import InputError, require
 from ..geometry.surfaces import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
-from .nearby import Nearby
+from .nearby import Kept, Nearby, content_key
 from .raycast import ENGINES, PROXIMITIES, Hits, Probe, make_engine, nearest_hits, probe, probe_from_hits, recast
 from ..geometry.transforms import axis_angle_matrix, homogeneous
 
@@ -232,18 +232,14 @@ class ContactPair:
         return solver.run(tolerance, max_iterations, start, rays)
 
 
-_ENGINES = {}   # id(mesh) -> (weak reference to the mesh, {engine name: engine})
+_ENGINES = Kept()
 
 
 def shared_engine(mesh, name: str):
     """One ray engine per target mesh and engine name, whichever pairs cast onto it (a natural
     femur is the target of two pairs: its BVH was built twice)."""
-    entry = _ENGINES.get(id(mesh))
-    if entry is None or entry[0]() is not mesh:
-        entry = _ENGINES[id(mesh)] = (weakref.ref(mesh), {})
-    if name not in entry[1]:
-        entry[1][name] = make_engine(mesh, name)
-    return entry[1][name]
+    key = (content_key(mesh.vertices, mesh.faces), name)
+    return _ENGINES.get(key) or _ENGINES.put(key, make_engine(mesh, name))
 
 
 def check_pose(pose: np.ndarray) -> None:

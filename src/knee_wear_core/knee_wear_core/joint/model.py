@@ -158,6 +158,11 @@ class Joint:
         """Whether a contact pool (run.parallel) can solve this cycle's segments: always."""
         return True
 
+    def locates(self, cycle: Cycle) -> bool:
+        """Whether a cycle's contact can be found ahead of its damage (run.ahead): not yet for this
+        joint (joint.paired.PairedJoint can)."""
+        return False
+
     def segment_starts(self, cycle: Cycle) -> dict:
         """First frame of a segment -> the free DOFs to begin it from: the last cycle's at that
         frame, if it had as many frames. A segment starts afresh, with no frame before it to

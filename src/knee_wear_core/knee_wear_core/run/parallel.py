@@ -176,7 +176,7 @@ class ContactPool:
         it. False (nothing begun) for a joint or cycle that cannot be located ahead, or while a
         cycle is in flight."""
         from ..joint.model import segments
-        if joint.recipe is None or not getattr(joint, 'locates', lambda c: False)(cycle) or \
+        if joint.recipe is None or not joint.locates(cycle) or \
                 any(self._pending.values()):
             return False
         if not self._warmed:
