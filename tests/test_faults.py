@@ -143,7 +143,9 @@ def test_a_stop_signal_keeps_a_finalised_recording_and_resume_reaches_the_same_s
     with open(tmp_path / 'outputs.mcap', 'rb') as stream:
         assert make_reader(stream).get_summary() is not None
     stopped = json.loads((tmp_path / 'summary.json').read_text())
-    assert stopped['complete'] is False and step <= stopped['steps_done'] < STEPS, stopped
+    # the signal may land as the last step is taken: its worn geometry is then not all out, and the
+    # run is still incomplete (nothing finished-looking is written; resume completes it)
+    assert stopped['complete'] is False and step <= stopped['steps_done'] <= STEPS, stopped
     assert (tmp_path / 'state' / 'wear_state.npz').is_file()
     assert not list(tmp_path.glob('*.png')) and not list(tmp_path.glob('worn_*.stl'))  # no finished-looking results
     resumed = completed_run(tmp_path, '--resume', str(tmp_path), '--rate', '4')
