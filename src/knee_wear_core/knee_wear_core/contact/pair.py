@@ -14,6 +14,7 @@ from ..errors import InputError, require
 from ..geometry.surfaces import COMPARTMENT_NAMES, Surface
 from .pressure import LAWS, Material, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
+from .located import LocatedAt, pose_key
 from .nearby import Kept, Nearby, content_key
 from .raycast import ENGINES, PROXIMITIES, Hits, Probe, make_engine, nearest_hits, probe, probe_from_hits, recast
 from ..geometry.transforms import axis_angle_matrix, homogeneous
@@ -175,12 +176,31 @@ class ContactPair:
 
     def locate(self, pose: np.ndarray):
         """Kinematic mode's geometry at a prescribed pose, before any pressure: the elements' rays
-        and what they meet, which no damage changes (Hits with bounded rays, else a Probe)."""
+        and what they meet, which no damage changes (Hits with bounded rays, else a Probe).
+        Bounded hits are kept by pose (contact.located): a looped cycle's later steps find them."""
         check_pose(pose)
-        if self.proximity == 'nearest':
-            return nearest_hits(self.elements.centres_mm, self.elements.normals, self.engine, pose,
+        if self.proximity != 'nearest':
+            return probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
+        kept, key = self.located_at(), pose_key(pose)
+        hits = kept.get(key)
+        if hits is None:
+            hits = nearest_hits(self.elements.centres_mm, self.elements.normals, self.engine, pose,
                                 self.max_proximity_mm, self.nearby.rows(pose))
-        return probe(self.elements.centres_mm, self.elements.normals, self.engine, pose, self.reach_mm)
+            kept.put(key, hits)
+        return hits
+
+    def has_located(self, pose: np.ndarray) -> bool:
+        """Whether locate(pose) is kept (a worker takes the segments it has found before first)."""
+        return self.proximity == 'nearest' and pose_key(pose) in self.located_at()
+
+    def located_at(self) -> LocatedAt:
+        """This pair's kept hits; new ones where its geometry is not that they were found with (a
+        copy of the pair, given other elements or another target, shares the attribute)."""
+        geometry = (self.elements.centres_mm, self.elements.normals, self.target.mesh, self.max_proximity_mm)
+        kept = getattr(self, '_located', None)
+        if kept is None or not kept.found_with(geometry):
+            kept = self._located = LocatedAt(geometry)
+        return kept
 
     def evaluate(self, pose: np.ndarray, located=None) -> FrameResult:
         """Kinematic mode: the whole pose is prescribed. located: locate(pose), if found before."""

@@ -163,6 +163,10 @@ class Joint:
         joint (joint.paired.PairedJoint can)."""
         return False
 
+    def has_located(self, cycle: Cycle, frames: range) -> bool:
+        """Whether these frames' contact is kept from an earlier step (PairedJoint's): never here."""
+        return False
+
     def segment_starts(self, cycle: Cycle) -> dict:
         """First frame of a segment -> the free DOFs to begin it from: the last cycle's at that
         frame, if it had as many frames. A segment starts afresh, with no frame before it to

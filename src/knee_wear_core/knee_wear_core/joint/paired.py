@@ -197,13 +197,22 @@ class PairedJoint:
         for i in frames:
             if until is not None and until():
                 break
-            poses = {}
-            for k, side in enumerate(self.sides):
-                if not side.reverse:
-                    poses[side.pair_name] = np.asarray(pair_pose(cycle, side.pair_name, i, k == 0), float)
-            out.append([side.pair.locate(invert(poses[side.pair_name]) if side.reverse else poses[side.pair_name])
-                        for side in self.sides])
+            out.append([side.pair.locate(pose) for side, pose in zip(self.sides, self._side_poses(cycle, i))])
         return out
+
+    def has_located(self, cycle: Cycle, frames: range) -> bool:
+        """Whether every side's contact at these frames is kept from before (contact.located: the
+        same poses came in an earlier step of a looped cycle)."""
+        return self.locates(cycle) and all(side.pair.has_located(pose) for i in frames
+                                           for side, pose in zip(self.sides, self._side_poses(cycle, i)))
+
+    def _side_poses(self, cycle: Cycle, i: int) -> list[np.ndarray]:
+        """Frame i's pose of each side, as side_frames poses a kinematic frame."""
+        poses = {}
+        for k, side in enumerate(self.sides):
+            if not side.reverse:
+                poses[side.pair_name] = np.asarray(pair_pose(cycle, side.pair_name, i, k == 0), float)
+        return [invert(poses[side.pair_name]) if side.reverse else poses[side.pair_name] for side in self.sides]
 
 
 def pair_pose(cycle: Cycle, pair: str, i: int, primary: bool) -> np.ndarray:

@@ -7,7 +7,9 @@ ray meets the other surface (joint.paired.PairedJoint.locate_frames, 56 % of a n
 frame). So the pool hands out the next cycle as soon as it is framed, and the workers find that
 part of its segments then (ContactPool.locate); when the damage comes, each worker finishes first
 the segments it located itself, then those nobody located, and last those another worker holds,
-so little is found twice. The numbers are those of solving the cycle in one go, bit for bit.
+so little is found twice. A worker keeps what it found by pose (contact.located), so where a
+looped cycle comes round again each worker first takes the segments it has found before, which
+it finds again at once. The numbers are those of solving the cycle in one go, bit for bit.
 """
 import multiprocessing
 
@@ -16,14 +18,14 @@ MOST_SEGMENTS = 64
 
 
 class Claims:
-    """Shared flags of the segments handed out (claimed or not), a counter of the segments being
-    located and who located each; made spawn-ready, since a replacement worker may be spawned."""
+    """Shared flags of the segments handed out (claimed or not), of those taken to locate, and who
+    located each; made spawn-ready, since a replacement worker may be spawned."""
 
     def __init__(self):
         context = multiprocessing.get_context('spawn')
         self.claimed = context.Array('b', MOST_SEGMENTS)
         self.located_by = context.Array('b', MOST_SEGMENTS, lock=False)   # worker index + 1, 0: nobody
-        self.locating = context.Value('i', 0)
+        self.locating = context.Array('b', MOST_SEGMENTS)
 
     def reset(self, count: int) -> None:
         """Before a cycle's segments go out; no worker is claiming (every one reported the last done)."""
@@ -33,8 +35,10 @@ class Claims:
             self.claimed[:count] = bytes(count)
 
     def reset_located(self, count: int) -> None:
+        if count > MOST_SEGMENTS:
+            raise ValueError(f'a cycle in {count} segments: at most {MOST_SEGMENTS}')
         with self.locating.get_lock():
-            self.locating.value = 0
+            self.locating[:count] = bytes(count)
             self.located_by[:count] = bytes(count)
 
     def claim(self, count: int, mine=(), others=()) -> int:
@@ -47,13 +51,16 @@ class Claims:
                     return index
         return count
 
-    def claim_to_locate(self, count: int, worker: int) -> int:
+    def claim_to_locate(self, count: int, worker: int, known=()) -> int:
+        """The next segment of `count` nobody took to locate (count: none is left), those this
+        worker has found before (`known`) first."""
         with self.locating.get_lock():
-            index = self.locating.value
-            self.locating.value = index + 1
-        if index < count:
-            self.located_by[index] = worker + 1
-        return index
+            for index in (*known, *range(count)):
+                if not self.locating[index]:
+                    self.locating[index] = 1
+                    self.located_by[index] = worker + 1
+                    return index
+        return count
 
 
 class Located:

@@ -357,6 +357,7 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
             continue
         recipe, cycle, parts, starts, damage, spec, token = message
         found, mine, others = located.take(token, parts, claims, index)
+        mine = mine + _known(recipe, cycle, parts, (*mine, *others))
         claimed, loaded = claims.claim(len(parts), mine, others), False
         if claimed >= len(parts):
             connection.send(('none', None, None, True))
@@ -375,13 +376,23 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
             connection.send((*reply, claimed >= len(parts)))
 
 
+def _known(recipe, cycle, parts, taken) -> list:
+    """Indices of the parts, but those `taken`, whose contact this worker's joint has kept from
+    an earlier step (contact.located), found again at once."""
+    joint = _joints.get(recipe)
+    if joint is None:
+        return []
+    return [i for i, part in enumerate(parts) if i not in taken and joint.has_located(cycle, part)]
+
+
 def _locate(located, claims, index: int, waiting, recipe, cycle, parts, token) -> None:
     """A worker: find the contact of the segments it claims of a cycle handed out ahead (run.ahead),
     until a message is waiting (waiting(): the cycle itself has come, and with it the damage; what
     is not found by then is solved as usual). A failure is left for the cycle itself to raise."""
     located.begin(token, parts)
     joint = joint_for(recipe)
-    claimed = claims.claim_to_locate(len(parts), index)
+    known = [i for i, part in enumerate(parts) if joint.has_located(cycle, part)]
+    claimed = claims.claim_to_locate(len(parts), index, known)
     while claimed < len(parts):
         part = parts[claimed]
         try:
@@ -390,7 +401,7 @@ def _locate(located, claims, index: int, waiting, recipe, cycle, parts, token) -
             claims.located_by[claimed] = 0
         if waiting():
             return
-        claimed = claims.claim_to_locate(len(parts), index)
+        claimed = claims.claim_to_locate(len(parts), index, known)
 
 
 def _discard(spare) -> None:

@@ -1,0 +1,87 @@
+"""Bounded hits kept by pose (contact.located): a looped cycle's later steps take them, the same
+numbers; only the very same pose and geometry are answered from them; they hold a bounded memory."""
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+
+from knee_wear_core.bagio import open_bag
+from knee_wear_core.contact.located import LocatedAt
+from knee_wear_core.run.ahead import Claims
+from knee_wear_core.run.pipeline import PipelineConfig, analysis_to_cycle, build_joint, feed, make_framer, pose_streams, topics
+
+from test_lenhart2015_contact import REPO
+
+FRAMES = range(0, 6)
+
+
+@pytest.fixture(scope='module')
+def knee():
+    config = PipelineConfig(geometry='lenhart2015')
+    bag = open_bag(REPO / 'bags' / 'lenhart2015_natural_gait')
+    framer, streams = make_framer(config, bag.metadata), pose_streams(config)
+    return config, next(analysis_to_cycle(config, analysis) for raw, msg in bag.decoded_messages(topics(config))
+                        for analysis in feed(framer, raw.channel.topic, msg, streams))   # the bag's gait cycle
+
+
+def per_element(results: dict) -> dict:
+    return {(name, i, key): getattr(r, key) for name, rows in results.items() for i, r in enumerate(rows)
+            for key in ('pressure_mpa', 'interpenetration_mm', 'sliding_velocity_mm_s')}
+
+
+def test_a_looped_step_takes_the_kept_hits_and_gets_what_casting_again_gets(knee):
+    config, cycle = knee
+    joint, fresh = build_joint(config), build_joint(config)
+    assert not joint.has_located(cycle, FRAMES)
+    joint.run_frames(cycle, FRAMES)                     # the first step casts
+    assert joint.has_located(cycle, FRAMES)
+    wear = {s.name: (np.full(len(s.elements), 0.02), np.full(len(s.elements), 0.01)) for s in joint.surfaces}
+    joint.set_damage(wear)
+    fresh.set_damage(wear)
+    pair = joint.sides[0].pair
+    kept = len(pair.located_at())
+    again, cast = per_element(joint.run_frames(cycle, FRAMES)), per_element(fresh.run_frames(cycle, FRAMES))
+    assert len(pair.located_at()) == kept               # nothing cast again
+    for key, value in cast.items():
+        assert np.array_equal(again[key], value), key   # bit for bit, worn
+
+
+def test_only_the_same_pose_and_geometry_are_answered(knee):
+    config, cycle = knee
+    joint = build_joint(config)
+    pair = joint.sides[0].pair
+    pose = np.array(cycle.poses[0], float)
+    hits = pair.locate(pose)
+    assert pair.locate(pose.copy()) is hits
+    moved = pose.copy()
+    moved[0, 3] = np.nextafter(moved[0, 3], np.inf)     # one ulp away: cast again
+    assert not pair.has_located(moved) and pair.locate(moved) is not hits
+    other = copy.copy(pair)                             # a copy shares them while its geometry is the same
+    assert other.locate(pose) is hits
+    e = other.elements
+    other.elements = dataclasses.replace(e, centres_mm=e.centres_mm + 0.5)
+    assert not other.has_located(pose) and other.locate(pose) is not hits
+    assert pair.locate(pose) is hits                    # the original's are untouched
+
+
+def test_the_kept_hits_hold_at_most_their_bytes(knee):
+    config, cycle = knee
+    pair = build_joint(config).sides[0].pair
+    one = pair.locate(np.array(cycle.poses[0], float))
+    size = sum(v.nbytes for v in vars(one).values() if isinstance(v, np.ndarray))
+    kept = LocatedAt((), kept_bytes=int(2.5 * size))
+    for k in range(4):
+        kept.put(bytes([k]), one)
+    assert len(kept) == 2 and kept.bytes <= 2.5 * size
+    assert bytes([0]) not in kept and bytes([3]) in kept   # the least recently used went first
+
+
+def test_a_worker_takes_the_segments_it_has_found_before_to_locate_first():
+    claims = Claims()
+    claims.reset_located(8)
+    assert [claims.claim_to_locate(8, worker=0, known=[3, 5]) for _ in range(3)] == [3, 5, 0]
+    assert [claims.claim_to_locate(8, worker=1, known=[0, 6]) for _ in range(3)] == [6, 1, 2]
+    assert list(claims.located_by[:8]) == [1, 2, 2, 1, 0, 1, 2, 0]
+    claims.reset_located(8)
+    assert claims.claim_to_locate(8, worker=1) == 0
