@@ -58,10 +58,7 @@ def test_a_worker_claims_its_own_located_segments_first_and_another_s_last():
 
 
 def test_what_a_worker_located_serves_only_the_cycle_it_was_located_for():
-    class Part:
-        def __init__(self, start):
-            self.start = start
-    parts = [Part(0), Part(13), Part(25)]
+    parts = [range(0, 13), range(13, 25), range(25, 38)]
     claims = Claims()
     claims.reset_located(3)
     located = Located()

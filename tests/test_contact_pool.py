@@ -117,6 +117,18 @@ def test_a_natural_knee_cycle_on_the_pool_equals_in_process_bit_for_bit():
         interrupted = pipeline.contact_cycle(worn, cycle, pool)
         for solved in (ahead, interrupted):
             assert_same(joint, here, solved, joint.per_element)
+        # streamed (run.streamed): the first frames' arrays given in order while the rest are solved
+        given = []
+        finish = pipeline.start_contact_cycle(worn, cycle, pool, lambda frames, arrays: given.append(
+            (frames, {name: (p.copy(), v.copy()) for name, (p, v) in arrays.items()})))
+        streamed = finish()
+        assert_same(joint, here, streamed, joint.per_element)
+        assert given and given[0][0].start == 0 and given[-1][0].stop < len(cycle)
+        assert all(a[0].stop == b[0].start for a, b in zip(given, given[1:]))   # consecutive, once each
+        for frames, arrays in given:
+            for name, (pressure, velocity) in arrays.items():
+                assert np.array_equal(pressure, streamed[name].frames.pressure_mpa[frames.start:frames.stop])
+                assert np.array_equal(velocity, streamed[name].sliding_velocity_mm_s[frames.start:frames.stop])
         assert not pool.locate(worn, replace(cycle, axial_force_n=np.full(len(cycle), 500.0)))   # load mode: poses solved
     finally:
         pool.close()

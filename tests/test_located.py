@@ -85,3 +85,12 @@ def test_a_worker_takes_the_segments_it_has_found_before_to_locate_first():
     assert list(claims.located_by[:8]) == [1, 2, 2, 1, 0, 1, 2, 0]
     claims.reset_located(8)
     assert claims.claim_to_locate(8, worker=1) == 0
+
+
+def test_workers_share_a_cycle_s_segments_every_other_one_so_its_frames_come_back_in_order():
+    claims = Claims(2)
+    claims.reset(8)
+    claims.reset_located(8)
+    assert [claims.claim_to_locate(8, worker=1) for _ in range(5)] == [1, 3, 5, 7, 0]
+    assert [claims.claim(8, worker=0) for _ in range(5)] == [0, 2, 4, 6, 1]
+    assert [claims.claim(8, mine=[7], worker=1) for _ in range(4)] == [7, 3, 5, 8]   # 8: none left

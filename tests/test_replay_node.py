@@ -91,11 +91,12 @@ def test_rate_scales_the_schedule(bag):
         replay, start = start_replay(context, executor, nodes, bag, rate=4.0, topics=['/fast'])
         assert spin_until(executor, lambda: replay.finished.is_set() and recorder.count() == 1000, 15)
         # the node's schedule runs at a quarter of bag time, and it never publishes early; the
-        # messages' arrival spans about 0.25 s (1 s at rate 1), a VM stall or a lagging reader allowed
+        # messages' arrival spans about 0.25 s, and under 1 s, which at rate 1 it cannot (a loaded
+        # machine's stalls and a lagging reader allowed: 0.65 s seen with the other core busy)
         first_ns = recorded(bag, '/fast')[0][0]
         assert replay.clock.wall_at(first_ns + 1_000_000_000) - replay.clock.wall_at(first_ns) == 250_000_000
         first, last = recorder.got['/fast'][0][0], recorder.got['/fast'][-1][0]
-        assert 0.2 < (last - first) / 1e9 < 0.6
+        assert 0.2 < (last - first) / 1e9 < 1.0
         assert min(replay.stats) >= 0  # never before its scaled schedule (how late is the VM's: see above)
 
 

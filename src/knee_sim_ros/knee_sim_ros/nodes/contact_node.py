@@ -234,7 +234,9 @@ class ContactNode(Node):
         wrenches and poses of a cycle go out while the workers solve the next one."""
         ahead, self._ahead = self._ahead, None
         cycle = ahead[1] if ahead is not None and ahead[0] is analysis else pipeline.analysis_to_cycle(self.config, analysis)
-        finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool)
+        self._streamed = 0
+        finish = pipeline.start_contact_cycle(self.joint, cycle, self._pool,
+                                              lambda frames, arrays: self._stream_clouds(analysis, frames, arrays))
         self._between_cycles = False
         if analysis.index == 0:  # while the workers solve: a process's first log line costs 70 ms
             self.get_logger().info(f'first cycle framed: solving {len(cycle)} frames of '
@@ -247,7 +249,7 @@ class ContactNode(Node):
         self._between_cycles = True
         self._published[analysis.index] = (analysis, contact)
         self._published.pop(analysis.index - 2, None)
-        self._publish_clouds(analysis, contact)
+        self._publish_clouds(analysis, contact, first=self._streamed)   # the frames not streamed yet
         self._deferred = (analysis, contact)
         if self._cycles.empty():
             self._publish_deferred()
@@ -279,13 +281,26 @@ class ContactNode(Node):
         self._publish_clouds(analysis, contact)
         self._publish_resultants(analysis, contact)
 
-    def _publish_clouds(self, analysis, contact) -> None:
-        columns = {s.name: element_columns(s.elements, contact[s.name], analysis.index) for s in self.joint.surfaces}
-        for i, t_ns in enumerate(analysis.times_ns):
+    def _publish_clouds(self, analysis, contact, first: int = 0) -> None:
+        """The cycle's element clouds from frame `first` on."""
+        self._send_clouds(analysis, range(first, len(analysis.times_ns)),
+                          {name: (c.frames.pressure_mpa[first:], c.sliding_velocity_mm_s[first:])
+                           for name, c in contact.items()})
+
+    def _stream_clouds(self, analysis, frames: range, arrays: dict) -> None:
+        """The clouds of the first frames solved, while the workers solve the rest (run.streamed):
+        the wear node takes them in meanwhile, and its step waits only for the last frames'."""
+        self._send_clouds(analysis, frames, arrays)
+        self._streamed = frames.stop
+
+    def _send_clouds(self, analysis, frames: range, arrays: dict) -> None:
+        """arrays: surface -> (pressure_mpa, sliding_velocity_mm_s) of these frames."""
+        columns = {s.name: element_columns(s.elements, *arrays[s.name], analysis.index) for s in self.joint.surfaces}
+        for k, i in enumerate(frames):
+            t_ns = int(analysis.times_ns[i])
             for surface in self.joint.surfaces:
                 edges, data = columns[surface.name]
-                self.pub[surface.name]['elements'].publish(
-                    cloud_cdr(surface.name, int(t_ns), data[edges[i]:edges[i + 1]]))
+                self.pub[surface.name]['elements'].publish(cloud_cdr(surface.name, t_ns, data[edges[k]:edges[k + 1]]))
 
     def _publish_resultants(self, analysis, contact) -> None:
         parent, child = self.config.preset.frames
@@ -314,18 +329,19 @@ class ContactNode(Node):
         self._pool = None
 
 
-def element_columns(elements, contact, cycle: int) -> tuple[np.ndarray, np.ndarray]:
-    """The cycle's element clouds, all frames at once: (edges (F + 1,), data (entries,) of ELEMENT_POINT);
+def element_columns(elements, pressure_mpa, sliding_velocity_mm_s, cycle: int) -> tuple[np.ndarray, np.ndarray]:
+    """The element clouds of F frames at once (pressure_mpa (F, n), sliding_velocity_mm_s (F, n, 3)):
+    (edges (F + 1,), data (entries,) of ELEMENT_POINT);
     frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order,
     in SI. All that wear needs, and what RViz should colour. The points are written as three
     blocks of bytes (the float32 place and area, the float64 pressure and velocity, the float32
     speed and uint32 index and cycle), not field by field: eleven strided passes over a natural
     knee's 840,000 entries a cycle were 0.13 s in the sequence the next cycle waits on."""
-    pressure = contact.frames.pressure_mpa
+    pressure = pressure_mpa
     frame, rows, flat = loaded_entries(pressure)
     physics = np.empty((len(rows), 4))
     np.multiply(pressure.reshape(-1)[flat], MPA, out=physics[:, 0])
-    np.multiply(np.take(contact.sliding_velocity_mm_s.reshape(-1, 3), flat, axis=0), MM, out=physics[:, 1:4])
+    np.multiply(np.take(sliding_velocity_mm_s.reshape(-1, 3), flat, axis=0), MM, out=physics[:, 1:4])
     tail = np.empty((len(rows), 3), np.uint32)
     tail[:, 0] = np.sqrt(np.einsum('ij,ij->i', physics[:, 1:4], physics[:, 1:4])).astype(np.float32).view(np.uint32)
     tail[:, 1], tail[:, 2] = rows, cycle

@@ -21,7 +21,8 @@ class Claims:
     """Shared flags of the segments handed out (claimed or not), of those taken to locate, and who
     located each; made spawn-ready, since a replacement worker may be spawned."""
 
-    def __init__(self):
+    def __init__(self, workers: int = 1):
+        self.workers = workers
         context = multiprocessing.get_context('spawn')
         self.claimed = context.Array('b', MOST_SEGMENTS)
         self.located_by = context.Array('b', MOST_SEGMENTS, lock=False)   # worker index + 1, 0: nobody
@@ -41,11 +42,18 @@ class Claims:
             self.locating[:count] = bytes(count)
             self.located_by[:count] = bytes(count)
 
-    def claim(self, count: int, mine=(), others=()) -> int:
+    def share(self, count: int, worker: int) -> list[int]:
+        """The segments a worker takes, but for those it found before: every workers-th from its
+        own index first (a cycle's frames come back in order, for run.streamed, and the next
+        cycles find each worker the same segments known), then the rest in order."""
+        return [*range(worker % self.workers, count, self.workers),
+                *(i for i in range(count) if i % self.workers != worker % self.workers)]
+
+    def claim(self, count: int, mine=(), others=(), worker: int = 0) -> int:
         """The index of the next unclaimed segment of `count` (count: none is left): the worker's
-        own located ones (`mine`) first, those another worker located (`others`) last."""
+        own located ones (`mine`) first, then its share, those another worker located (`others`) last."""
         with self.claimed.get_lock():
-            for index in (*mine, *(i for i in range(count) if i not in mine and i not in others), *others):
+            for index in (*mine, *(i for i in self.share(count, worker) if i not in mine and i not in others), *others):
                 if not self.claimed[index]:
                     self.claimed[index] = 1
                     return index
@@ -55,7 +63,7 @@ class Claims:
         """The next segment of `count` nobody took to locate (count: none is left), those this
         worker has found before (`known`) first."""
         with self.locating.get_lock():
-            for index in (*known, *range(count)):
+            for index in (*known, *self.share(count, worker)):
                 if not self.locating[index]:
                     self.locating[index] = 1
                     self.located_by[index] = worker + 1
@@ -82,6 +90,6 @@ class Located:
                                       if claims.located_by[i] not in (0, worker + 1)}
         self.begin(None, [])
         mine = sorted((i for i, part in enumerate(parts) if part.start in frames),
-                      key=lambda i: -len(frames[parts[i].start]))   # the most found first
+                      key=lambda i: -len(frames[parts[i].start]) / len(parts[i]))   # the most found first, then in order
         others = [i for i, part in enumerate(parts) if part.start in theirs and part.start not in frames]
         return frames, mine, others

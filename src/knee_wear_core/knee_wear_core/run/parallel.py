@@ -78,8 +78,9 @@ class ContactPool:
         # the segments of the cycle in flight claimed so far; made spawn-ready, since a replacement
         # worker is spawned if this process has threads by then (a fork context's lock cannot be sent)
         from .ahead import Claims
-        self._claims = Claims()
+        self._claims = Claims(workers)
         self._located, self._token = None, 0   # (cycle, token) handed out to locate ahead (locate)
+        self._frames_out = None  # run.streamed.FramesOut of the cycle in flight
         self._connections, self._processes = [None] * workers, [None] * workers
         self._recipe, self._cycle = recipe, None   # what a replacement worker is given
         for index in range(workers):
@@ -126,9 +127,11 @@ class ContactPool:
         """joint.run_cycle_with_results(cycle), at the damage joint holds now, on the workers."""
         return self.submit_cycle(joint, cycle)()
 
-    def submit_cycle(self, joint, cycle):
-        """Start run_cycle; returns the call that waits for it (the caller may work meanwhile)."""
+    def submit_cycle(self, joint, cycle, on_frames=None):
+        """Start run_cycle; returns the call that waits for it (the caller may work meanwhile).
+        on_frames: given the frames solved in order while the rest are solved (run.streamed)."""
         from . import slab
+        from .streamed import FramesOut
         from ..joint.model import segments
         require(joint.recipe is not None, 'a contact pool solves only joints made by pipeline.build_joint')
         require(not any(self._pending.values()), 'a contact pool solves one cycle at a time: finish the last first')
@@ -148,6 +151,8 @@ class ContactPool:
         token = self._located[1] if self._located is not None and self._located[0] is cycle else None
         self._located = None
         self._cycle = (joint.recipe, cycle, starts, damage, spec, token)
+        self._frames_out = FramesOut.of(on_frames, parts, spec.views(shared[1]) if spec is not None else None,
+                                        [s.name for s in joint.surfaces])
         self._hand_out(parts)
         if self._made.get(key, 0) <= slab.CycleFiles.KEPT and not self._cycle_files().has_free(key):
             self._make_spare(key)  # while the workers solve: reserving a file zeroes it (190 MB a natural knee's cycle)
@@ -161,6 +166,10 @@ class ContactPool:
                     slab.release(spec)
                     self._slabs.discard(spec)
                 raise
+            finally:
+                given, self._frames_out = self._frames_out, None   # its views let go of the file
+            if given is not None and given.error is not None:
+                raise given.error
             if spec is None:
                 return joint.assemble(cycle, done)
             rows = slab.read_rows(spec, shared[1], parts, done)
@@ -274,6 +283,8 @@ class ContactPool:
                     failure = failure or payload
                 elif kind == 'done':
                     found[part] = payload
+                    if self._frames_out is not None:
+                        self._frames_out.solved(found)
         return failure, lost
 
     def submit_call(self, function, *args):
@@ -358,7 +369,7 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
         recipe, cycle, parts, starts, damage, spec, token = message
         found, mine, others = located.take(token, parts, claims, index)
         mine = mine + _known(recipe, cycle, parts, (*mine, *others))
-        claimed, loaded = claims.claim(len(parts), mine, others), False
+        claimed, loaded = claims.claim(len(parts), mine, others, index), False
         if claimed >= len(parts):
             connection.send(('none', None, None, True))
         while claimed < len(parts):
@@ -372,7 +383,7 @@ def _serve(connection, index: int, claims, parent: dict) -> None:
                                                     found.pop(part.start, None)))
             except Exception as error:  # the parent raises it; a worker keeps serving
                 reply = ('error', part, _picklable(error))
-            claimed = claims.claim(len(parts), mine, others)  # before replying: the last reply means it claims no more
+            claimed = claims.claim(len(parts), mine, others, index)  # before replying: the last reply means it claims no more
             connection.send((*reply, claimed >= len(parts)))
 
 

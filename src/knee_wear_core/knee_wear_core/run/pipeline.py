@@ -283,12 +283,14 @@ def contact_cycle(joint: Joint, cycle: Cycle, pool=None) -> dict[str, SurfaceCon
     return start_contact_cycle(joint, cycle, pool)()
 
 
-def start_contact_cycle(joint: Joint, cycle: Cycle, pool=None):
+def start_contact_cycle(joint: Joint, cycle: Cycle, pool=None, on_frames=None):
     """contact_cycle, begun on the pool; returns the call that finishes it (computes it all
-    without a pool), so the caller can publish the previous cycle's outputs meanwhile."""
+    without a pool), so the caller can publish the previous cycle's outputs meanwhile.
+    on_frames: given the first frames' per-element arrays while the pool solves the rest
+    (run.streamed; perhaps never: the caller publishes what it was not given from the cycle)."""
     if pool is None or not joint.pool_solves(cycle):  # joint.paired in load mode: solved here
         return lambda: _with_velocities(joint, *joint.run_cycle_with_results(cycle))
-    finish = pool.submit_cycle(joint, cycle)
+    finish = pool.submit_cycle(joint, cycle, on_frames)
     return lambda: _with_velocities(joint, *finish())
 
 
