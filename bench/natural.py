@@ -10,7 +10,8 @@ medians are reported; --steady adds a 20-step run, for the steady-state factor. 
 graph paces the replay itself (two cycles framed ahead at most), so the factor is the graph's own
 speed; at rate 1 a replay of 12.4 s of bag can never take less than 12.4 s. The machine is shared:
 compare ratios within one run (in_process_over_run: how many times faster knee-sim run is than
-the engines alone in one process), not wall times across runs.
+the engines alone in one process), not wall times across runs; machine_reference_s (a fixed
+Python loop, timed first) says how fast the machine was.
 """
 import argparse
 import json
@@ -72,6 +73,19 @@ def elements_per_frame() -> dict:
             'rays_cast': sum(cast.values()), 'rays_cast_per_side': cast}
 
 
+def machine_reference_s() -> float:
+    """Seconds for a fixed pure-Python loop (best of three): the run is mostly Python, and this
+    VM's speed drifts (by half between two days), so factors from different days are compared
+    through it, not by their wall times."""
+    best = float('inf')
+    for _ in range(3):
+        start, total = time.perf_counter(), 0
+        for i in range(2_000_000):
+            total += i
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--repeats', type=int, default=1)
@@ -81,6 +95,7 @@ def main() -> None:
                              '10 more cycles take (start-up, first cycle and pictures cancel out)')
     args = parser.parse_args()
     sizes = elements_per_frame()
+    reference = machine_reference_s()
     sims, runs, alone, equal, longs = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
@@ -101,7 +116,7 @@ def main() -> None:
     print(f'elements {sizes["elements"]} ({sizes["surfaces"]}), rays per frame {sizes["rays"]}, of which cast '
           f'(kept by the cull) {sizes["rays_cast"]:.0f}')
     print(f'real-time factor {bag_time / run_wall:.3f} (target >= 1), transport overhead {run_wall / sim_wall:.2f}, '
-          f'in one process / run {alone_wall / run_wall:.2f}')
+          f'in one process / run {alone_wall / run_wall:.2f}; machine reference {reference:.3f} s (a fixed Python loop)')
     steady = {}
     if longs:
         extra = statistics.median(longs) - run_wall
@@ -114,7 +129,8 @@ def main() -> None:
           'run_wall_s': run_wall, 'simulate_wall_s': sim_wall, 'bag_time_s': bag_time, 'steps': run['steps'],
           'elements_per_frame': sizes['elements'], 'rays_per_frame': sizes['rays'],
           'rays_cast_per_frame': sizes['rays_cast'],
-          'summaries_equal': all(equal), 'repeats': args.repeats, 'rate': args.rate})
+          'summaries_equal': all(equal), 'repeats': args.repeats, 'rate': args.rate,
+          'machine_reference_s': reference})
 
 
 if __name__ == '__main__':

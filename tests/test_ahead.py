@@ -27,7 +27,7 @@ def natural_knee():
 def same(a: dict, b: dict) -> None:
     for name in a:
         for x, y in zip(a[name], b[name]):
-            for field in ('pressure_mpa', 'interpenetration_mm', 'sliding_velocity_mm_s'):
+            for field in ('pressure_mpa', 'sliding_velocity_mm_s'):   # joint.paired.PER_ELEMENT
                 assert np.array_equal(getattr(x, field), getattr(y, field), equal_nan=True), (name, field)
             assert x.summary.as_dict() == y.summary.as_dict() and x.compartments.keys() == y.compartments.keys()
 
@@ -35,7 +35,7 @@ def same(a: dict, b: dict) -> None:
 def test_frames_located_ahead_give_the_numbers_of_frames_solved_in_one_go():
     joint, cycle = natural_knee()
     frames = range(len(cycle))
-    direct = joint.run_frames(cycle, frames)
+    direct = natural_knee()[0].run_frames(cycle, frames)   # on a joint of its own: it keeps its hits (contact.located)
     assert joint.locates(cycle) and direct['femur'][0].pressure_mpa.max() > 0
     located = joint.locate_frames(cycle, frames)
     same(direct, joint.run_frames(cycle, frames, located=located))

@@ -27,7 +27,7 @@ def knee():
 
 def per_element(results: dict) -> dict:
     return {(name, i, key): getattr(r, key) for name, rows in results.items() for i, r in enumerate(rows)
-            for key in ('pressure_mpa', 'interpenetration_mm', 'sliding_velocity_mm_s')}
+            for key in ('pressure_mpa', 'sliding_velocity_mm_s')}
 
 
 def test_a_looped_step_takes_the_kept_hits_and_gets_what_casting_again_gets(knee):
@@ -94,3 +94,29 @@ def test_workers_share_a_cycle_s_segments_every_other_one_so_its_frames_come_bac
     assert [claims.claim_to_locate(8, worker=1) for _ in range(5)] == [1, 3, 5, 7, 0]
     assert [claims.claim(8, worker=0) for _ in range(5)] == [0, 2, 4, 6, 1]
     assert [claims.claim(8, mine=[7], worker=1) for _ in range(4)] == [7, 3, 5, 8]   # 8: none left
+
+
+def test_the_loaded_elements_alone_give_the_full_arrays_numbers(knee):
+    """ContactPair.evaluate_loaded against evaluate: the same pressures and resultants, its loaded
+    rows, pressures and opposing points those of the full arrays, and the same sliding velocity."""
+    from knee_wear_core.joint.merge import merged_velocity
+    config, cycle = knee
+    joint = build_joint(config)
+    frames = range(30, 34)   # stance: both pairs load the femur
+    full, loaded = joint.side_frames(cycle, frames), joint.side_frames(cycle, frames, loaded=True)
+    rates = [joint._rates(cycle, side, full[k]) for k, side in enumerate(joint.sides)]
+    for k, side in enumerate(joint.sides):
+        for a, b in zip(full[k], loaded[k]):
+            rows = np.flatnonzero(a.pressure_mpa > 0)
+            assert len(rows) > 0 and np.array_equal(a.pressure_mpa, b.pressure_mpa)
+            assert a.summary.as_dict() == b.summary.as_dict() and a.saturated_elements == b.saturated_elements
+            assert {n: c.as_dict() for n, c in a.compartments.items()} == {n: c.as_dict() for n, c in b.compartments.items()}
+            assert np.array_equal(b.loaded.rows, rows) and np.array_equal(b.loaded.pressure_mpa, a.pressure_mpa[rows])
+            assert np.array_equal(b.loaded.target_points_mm, a.target_points_mm[rows])
+    femur = [k for k, side in enumerate(joint.sides) if side.pair.casting.name == 'femur']
+    normals = joint.sides[femur[0]].pair.elements.normals
+    for j, i in enumerate(frames):
+        pressure = sum(full[k][j].pressure_mpa for k in femur)
+        velocities = [merged_velocity([per_side[k][j] for k in femur], [rates[k][i] for k in femur], normals, pressure)
+                      for per_side in (full, loaded)]
+        assert np.abs(velocities[0]).max() > 0 and np.array_equal(*velocities)

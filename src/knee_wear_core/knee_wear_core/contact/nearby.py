@@ -23,11 +23,17 @@ SLACK_MM = 0.01
 
 
 def _groups(points_mm: np.ndarray, side_mm: float) -> tuple[np.ndarray, int]:
-    """(cube index of each point, number of cubes)."""
+    """(cube index of each point, number of cubes), the cubes in the order of their (x, y, z) keys.
+    The keys are folded into one integer in that order: unique over rows sorted the rows as
+    records, a fifth of a natural knee's cull build."""
     keys = np.floor(points_mm / side_mm).astype(np.int64)
-    _, index = np.unique(keys, axis=0, return_inverse=True)
+    if not len(keys):
+        return np.zeros(0, np.int64), 0
+    keys -= keys.min(axis=0)
+    span = keys.max(axis=0) + 1
+    _, index = np.unique((keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2], return_inverse=True)
     index = index.ravel()
-    return index, int(index.max()) + 1 if len(index) else 0
+    return index, int(index.max()) + 1
 
 
 def _mean_rows(values: np.ndarray, index: np.ndarray, count: int) -> np.ndarray:
@@ -140,7 +146,16 @@ class Nearby:
         self.spheres = np.concatenate([start + ((j + 0.5) * step) * axis for j in range(SAMPLES)])
         self.radius_mm = np.tile(radius + step / 2 + SLACK_MM, SAMPLES)
         self.cubes = count
-        self.field = target_field(target_triangles_mm, float(self.radius_mm.max()) if count else 0.0)
+        self.margin_mm = float(self.radius_mm.max()) if count else 0.0
+        self._target, self._field = target_triangles_mm, None
+
+    @property
+    def field(self) -> TargetField:
+        """The target's field, on first use (run.parallel.warm_joint builds the widest of a mesh's
+        first, which then serves its narrower culls: a natural femur's was built twice)."""
+        if self._field is None:
+            self._field = target_field(self._target, self.margin_mm)
+        return self._field
 
     def rows(self, target_pose: np.ndarray) -> np.ndarray:
         """Indices of the elements that may find the target posed at target_pose (target in casting)."""

@@ -55,6 +55,17 @@ class Summary:
 
 
 @dataclass
+class Loaded:
+    """The elements a side loads at one frame, ascending, with their pressures and opposing
+    points (target frame): all a paired joint's merge and sliding velocity read, where scanning
+    and filling the full per-element arrays cost more than the few per cent loaded."""
+
+    rows: np.ndarray
+    pressure_mpa: np.ndarray
+    target_points_mm: np.ndarray
+
+
+@dataclass
 class FrameResult:
     pose: np.ndarray
     pressure_mpa: np.ndarray
@@ -73,6 +84,8 @@ class FrameResult:
     cast at this pose (provably clear of contact) keep their last ray's values in the arrays above."""
     sliding_velocity_mm_s: np.ndarray | None = None
     """(n, 3), where the joint computes it with the frame (joint.paired); else from the cycle's frames."""
+    loaded: Loaded | None = None
+    """ContactPair.evaluate_loaded's: the loaded elements, in place of the full opposing points."""
 
     @property
     def axial_force_n(self) -> float:
@@ -110,7 +123,12 @@ def _summary(p: np.ndarray, weights: np.ndarray) -> Summary:
 def summaries(elements: ContactElements, pressure: np.ndarray) -> tuple[Summary, dict]:
     """The whole surface's Summary and each compartment's, from its loaded elements gathered once."""
     loaded = np.flatnonzero(pressure > 0)
-    p, weights = pressure[loaded], elements.resultant_weights[loaded]
+    return summaries_of(elements, loaded, pressure[loaded])
+
+
+def summaries_of(elements: ContactElements, loaded: np.ndarray, p: np.ndarray) -> tuple[Summary, dict]:
+    """summaries from the loaded elements' rows (ascending) and pressures alone."""
+    weights = elements.resultant_weights[loaded]
     present = [(code, name) for code, name in COMPARTMENT_NAMES.items() if code in elements.compartment_masks]
     codes = elements.compartment[loaded] if present else None
     compartments = {name: _summary(p[codes == code], weights[codes == code]) for code, name in present}
@@ -212,6 +230,28 @@ class ContactPair:
         p = np.zeros(len(self.elements))
         p[hit] = pressure_mpa(self.law, self.material, found.interpenetration_mm[hit], h, delta)[0]
         return self._result(pose, found, p, h, delta, rows=hit)
+
+    def evaluate_loaded(self, pose: np.ndarray, located=None) -> FrameResult:
+        """evaluate, the same pressures and resultants, with the loaded elements (FrameResult.loaded)
+        in place of the full interpenetration, target faces and opposing points: a paired joint's
+        cycle keeps no more (joint.paired.PER_ELEMENT)."""
+        found = located if located is not None else self.locate(pose)
+        n = len(self.elements)
+        if isinstance(found, Hits):
+            rows, depth, faces, points = found.rows, found.depth_mm, found.target_face, found.target_points_mm
+        else:
+            rows = np.flatnonzero(found.target_face >= 0)
+            depth, faces, points = found.interpenetration_mm[rows], found.target_face[rows], found.target_points_mm.T[rows]
+        h, delta = self.layer(faces, rows)
+        pressure = pressure_mpa(self.law, self.material, depth, h, delta)[0]
+        p = np.zeros(n)
+        p[rows] = pressure
+        loaded = np.flatnonzero(pressure > 0)
+        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded])
+        summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa)
+        return FrameResult(pose, p, None, None, None, summary, compartments,
+                           int(saturated(self.law, depth, h, delta).sum()), 0, load_axis=self.load_axis,
+                           loaded=loaded)
 
     def _result(self, pose, found, p, h, delta, iterations=0, rows=None) -> FrameResult:
         """rows: the elements h and delta hold (default: all); the others are clear of the target."""

@@ -20,7 +20,9 @@ def merged_result(elements: ContactElements, parts: list[FrameResult], points: b
     points = _hardest_points(parts) if points else None
     summary, compartments = summaries(elements, p)
     first = parts[0]
-    return FrameResult(first.pose, p, np.maximum.reduce([r.interpenetration_mm for r in parts]),
+    depths = [r.interpenetration_mm for r in parts]
+    deepest = None if any(d is None for d in depths) else np.maximum.reduce(depths)   # None: not kept
+    return FrameResult(first.pose, p, deepest,
                        first.target_face, points, summary, compartments,
                        sum(r.saturated_elements for r in parts), first.iterations, first.free_dofs,
                        first.load_axis)
@@ -42,12 +44,21 @@ def merged_velocity(parts: list[FrameResult], rates: list[np.ndarray], normals: 
     merged; pressure_mpa their sum; 0 where none loads."""
     out = np.zeros((len(normals), 3))
     for part, rate in zip(parts, rates):
-        rows = np.flatnonzero(part.pressure_mpa > 0)
-        velocity = sliding_velocity_at(rate, part.target_points_mm[rows], normals[rows])
+        rows, pressure, points = _loaded(part)
+        velocity = sliding_velocity_at(rate, points, normals[rows])
         if len(parts) == 1:
             out[rows] = velocity
             return out
-        out[rows] += part.pressure_mpa[rows, None] * velocity
+        out[rows] += pressure[:, None] * velocity
     rows = np.flatnonzero(pressure_mpa > 0)
     out[rows] /= pressure_mpa[rows, None]
     return out
+
+
+def _loaded(part: FrameResult) -> tuple:
+    """(rows, pressures, opposing points) of the elements the part loads: FrameResult.loaded's
+    where it was evaluated so (ContactPair.evaluate_loaded), else from its full arrays."""
+    if part.loaded is not None:
+        return part.loaded.rows, part.loaded.pressure_mpa, part.loaded.target_points_mm
+    rows = np.flatnonzero(part.pressure_mpa > 0)
+    return rows, part.pressure_mpa[rows], part.target_points_mm[rows]

@@ -36,12 +36,13 @@ from ..wear.sliding_velocity import pose_rates
 from .merge import merged_result, merged_velocity
 from .model import Joint, WearSurface, faces_from_elements, segments
 
-PER_ELEMENT = {'pressure_mpa': ('<f8', ()), 'interpenetration_mm': ('<f8', ()),
-               'sliding_velocity_mm_s': ('<f8', (3,))}
+PER_ELEMENT = {'pressure_mpa': ('<f8', ()), 'sliding_velocity_mm_s': ('<f8', (3,))}
 """The per-element FrameResult fields its frames keep (name: dtype, trailing shape), which a pool's
 shared file holds (run.slab.PER_ELEMENT: a Joint's). The opposing points and triangles have given
-the velocity and are not kept (None): 32 of 72 bytes per element and frame, a third of a natural
-knee's cycle file (190 MB instead of 343), which costs its size again in page zeroing each cycle."""
+the velocity, and no reader of a cycle takes the interpenetration (a single frame's maps,
+knee-sim contact --vtp, come from frame_results): they are not kept (None). 32 bytes per element
+and frame where they were 72, 152 MB a natural knee's cycle file instead of 343, which costs
+its size again in page zeroing each new file."""
 
 
 @dataclass
@@ -132,7 +133,7 @@ class PairedJoint:
         return {name: rows[0] for name, rows in self._frames(cycle, range(1), None, velocities=False).items()}
 
     def _frames(self, cycle: Cycle, frames: range, start, velocities: bool, located=None) -> dict[str, list[FrameResult]]:
-        per_side = self.side_frames(cycle, frames, start, located)
+        per_side = self.side_frames(cycle, frames, start, located, loaded=velocities)
         rates = [self._rates(cycle, side, per_side[k]) for k, side in enumerate(self.sides)] if velocities else None
         out = {}
         for surface in self.surfaces:
@@ -144,7 +145,8 @@ class PairedJoint:
                 if rates is not None:
                     result.sliding_velocity_mm_s = merged_velocity(parts, [rates[k][i] for k in mine],
                                                                    surface.elements.normals, result.pressure_mpa)
-                    result.target_points_mm = result.target_face = None   # PER_ELEMENT
+                    result.target_points_mm = result.target_face = result.loaded = None   # PER_ELEMENT
+                    result.interpenetration_mm = None
                 rows.append(result)
             out[surface.name] = rows
         return out
@@ -161,24 +163,27 @@ class PairedJoint:
             poses = np.array([invert(p) for p in given]) if side.reverse else given
         return pose_rates(cycle.times_s, poses, cycle.period_s)
 
-    def side_frames(self, cycle: Cycle, frames: range, start=None, located=None) -> list[list[FrameResult]]:
+    def side_frames(self, cycle: Cycle, frames: range, start=None, located=None,
+                    loaded: bool = False) -> list[list[FrameResult]]:
         """Per side, its FrameResult at each frame: the primary pair solved (load mode) or
         prescribed, every other pair prescribed; reverse sides at the inverse solved pose.
-        located: locate_frames(cycle, frames), if found before (kinematic cycles)."""
+        located: locate_frames(cycle, frames), if found before (kinematic cycles); loaded: the
+        prescribed sides' FrameResult.loaded in place of their full opposing points."""
         out = [[] for _ in self.sides]
         guess, rays = start, None
         for j, i in enumerate(frames):
             solved = {}
             for k, side in enumerate(self.sides):
                 found = located[j][k] if located is not None and j < len(located) else None
+                evaluate = side.pair.evaluate_loaded if loaded else side.pair.evaluate
                 if side.reverse:
-                    result = side.pair.evaluate(invert(solved[side.pair_name]), found)
+                    result = evaluate(invert(solved[side.pair_name]), found)
                 elif k == 0 and cycle.load_mode:
                     result = side.pair.solve_load(cycle.poses[i], float(cycle.axial_force_n[i]), free=self.free,
                                                   medial_fraction=self.medial_fraction, start=guess, rays=rays)
                     guess, rays, result.rays = result.free_dofs, result.rays, None
                 else:
-                    result = side.pair.evaluate(pair_pose(cycle, side.pair_name, i, k == 0), found)
+                    result = evaluate(pair_pose(cycle, side.pair_name, i, k == 0), found)
                 solved.setdefault(side.pair_name, result.pose)
                 out[k].append(result)
         return out

@@ -471,8 +471,8 @@ def warm_joint(joint, rays: bool = True) -> None:
     for pair in pairs:
         if rays:
             pair.engine  # noqa: B018
-        if pair.proximity == 'nearest':
-            pair.nearby  # noqa: B018
+    for nearby in sorted((pair.nearby for pair in pairs if pair.proximity == 'nearest'), key=lambda n: -n.margin_mm):
+        nearby.field  # noqa: B018  (the widest first: it serves the others of its mesh)
 
 
 def _run_segment(joint, cycle, part: range, start, spec=None, located=None):
