@@ -209,7 +209,7 @@ def test_the_bridge_serves_a_graph_started_with_ros2_run(tmp_path):
         for job in (bridge, replay):
             job.send_signal(signal.SIGINT)
         codes = [job.wait(timeout=30) for job in (bridge, replay)]
-    assert codes[0] == 0
+    assert codes[0] == 0, f"the bridge ended {codes[0]} on SIGINT: {bridge.stderr.read()[-3000:]}"   # what it said, for the next time
     store = typestore_of(advertised[t] for t in topics)
     from knee_wear_core.bagio import open_bag
     from rosbags.typesys import Stores, get_typestore
