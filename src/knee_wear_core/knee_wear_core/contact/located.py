@@ -14,7 +14,7 @@ from collections import OrderedDict
 import numpy as np
 
 KEPT_BYTES = 256 * 2 ** 20
-"""Per pair: a natural knee's largest side keeps some 60 MB for its 101 frames."""
+"""Per pair: each side of the natural knee keeps 16-20 MB for its 101 frames (one process, every frame kept)."""
 
 
 def pose_key(pose) -> bytes:
