@@ -32,7 +32,7 @@ from shape_msgs.msg import Mesh
 from visualization_msgs.msg import Marker
 
 from knee_sim_ros.nodes.contact_node import ELEMENT_POINT, ContactNode
-from knee_sim_ros.nodes.entry import freeze_heap
+from knee_sim_ros.nodes.entry import freeze_heap, spin_once_unless_shut_down
 from knee_sim_ros.messages.conversions import cloud, cloud_fields, stamp_ns, transform_to_pose_mm, scatter
 from knee_sim_ros.messages.fast_cdr import RawCloud
 from knee_sim_ros.parameters.pipeline import surface_topic
@@ -504,6 +504,30 @@ def test_a_context_shut_down_mid_playback_and_mid_cycle_ends_the_node_threads_qu
         for node in (contact, replay):
             node.destroy_node()
     assert failures == [], [f'{f.thread.name}: {f.exc_type.__name__}: {f.exc_value}' for f in failures]
+
+
+def test_sigint_between_the_loop_check_and_the_wait_ends_the_node_loop_not_in_an_error():
+    """SIGINT's handler shuts the context down at any bytecode: here just after the loop's check,
+    before the executor makes its wait timer (rcl then raises RCLError; it ended `knee-sim live`
+    with 1 in CI). The loop must see the end it was asked for."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=_domain())
+    executor = SingleThreadedExecutor(context=context)
+    node = Node('sigint_race', context=context)
+    executor.add_node(node)
+    spin_once = executor.spin_once
+
+    def shut_down_then_spin(timeout_sec):
+        context.shutdown()
+        spin_once(timeout_sec=timeout_sec)
+    try:
+        assert spin_once_unless_shut_down(executor, 0.01)       # a live context turns
+        executor.spin_once = shut_down_then_spin
+        assert spin_once_unless_shut_down(executor, 0.01) is False
+        assert spin_once_unless_shut_down(executor, 0.01) is False   # and stays ended
+    finally:
+        executor.shutdown()
+        node.destroy_node()
 
 
 # ---------------------------------------------------------------- 6. knee-sim run = knee-sim simulate

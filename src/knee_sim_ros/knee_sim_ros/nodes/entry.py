@@ -20,6 +20,27 @@ def freeze_heap() -> None:
     gc.freeze()
 
 
+def spin_once_unless_shut_down(executor, timeout_sec: float = 0.1) -> bool:
+    """One turn of the executor; False once the context is shut down, which ends the node.
+
+    SIGINT shuts the context down from rclpy's signal handler, at any moment: between the loop's
+    `rclpy.ok()` and the executor's making its wait timer too, where rcl refuses with an RCLError.
+    The KeyboardInterrupt raised after it can land in a finaliser, which Python ignores, so that
+    error may be all the loop ever sees of the signal. It is the end asked for, not a fault.
+    """
+    import rclpy
+    from rclpy._rclpy_pybind11 import RCLError
+    if not rclpy.ok(context=executor.context):
+        return False
+    try:
+        executor.spin_once(timeout_sec=timeout_sec)
+    except RCLError:
+        if rclpy.ok(context=executor.context):
+            raise
+        return False
+    return True
+
+
 def run_node(node_class, args=None, until_finished: bool = False) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -36,8 +57,9 @@ def run_node(node_class, args=None, until_finished: bool = False) -> int:
         freeze_heap()
         executor.add_node(node)
         finished = getattr(node, 'finished', None)
-        while rclpy.ok() and not (until_finished and finished is not None and finished.is_set()):
-            executor.spin_once(timeout_sec=0.1)
+        while not (until_finished and finished is not None and finished.is_set()):
+            if not spin_once_unless_shut_down(executor):
+                break
         return 0
     except InputError as error:
         print(f'{node_class.__name__}: error: {error}', file=sys.stderr)
