@@ -28,7 +28,7 @@ run: $(STAMP)
 	$(BIN)/knee-sim run --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -rs tests
+	$(BIN)/python -m pytest -q -rs --durations=25 tests
 
 BENCHES := bench/closed_form.py bench/contact.py bench/wear.py bench/graph.py bench/replay.py bench/sweep.py
 
