@@ -231,10 +231,12 @@ class ContactPair:
         p[hit] = pressure_mpa(self.law, self.material, found.interpenetration_mm[hit], h, delta)[0]
         return self._result(pose, found, p, h, delta, rows=hit)
 
-    def evaluate_loaded(self, pose: np.ndarray, located=None) -> FrameResult:
+    def evaluate_loaded(self, pose: np.ndarray, located=None, summarised: bool = True) -> FrameResult:
         """evaluate, the same pressures and resultants, with the loaded elements (FrameResult.loaded)
         in place of the full interpenetration, target faces and opposing points: a paired joint's
-        cycle keeps no more (joint.paired.PER_ELEMENT)."""
+        cycle keeps no more (joint.paired.PER_ELEMENT). summarised False: no resultants (summary
+        None, no compartments), for a side whose pressures are summed with another's and summarised
+        only then (joint.merge.merged_result)."""
         found = located if located is not None else self.locate(pose)
         n = len(self.elements)
         if isinstance(found, Hits):
@@ -248,7 +250,7 @@ class ContactPair:
         p[rows] = pressure
         loaded = np.flatnonzero(pressure > 0)
         loaded = Loaded(rows[loaded], pressure[loaded], points[loaded])
-        summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa)
+        summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa) if summarised else (None, {})
         return FrameResult(pose, p, None, None, None, summary, compartments,
                            int(saturated(self.law, depth, h, delta).sum()), 0, load_axis=self.load_axis,
                            loaded=loaded)

@@ -25,6 +25,7 @@ this process, in one run of frames, as before.
 """
 import copy
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
@@ -133,7 +134,8 @@ class PairedJoint:
         return {name: rows[0] for name, rows in self._frames(cycle, range(1), None, velocities=False).items()}
 
     def _frames(self, cycle: Cycle, frames: range, start, velocities: bool, located=None) -> dict[str, list[FrameResult]]:
-        per_side = self.side_frames(cycle, frames, start, located, loaded=velocities)
+        per_side = self.side_frames(cycle, frames, start, located, loaded=velocities,
+                                    merged=self._merged_sides() if velocities else ())
         rates = [self._rates(cycle, side, per_side[k]) for k, side in enumerate(self.sides)] if velocities else None
         out = {}
         for surface in self.surfaces:
@@ -163,19 +165,27 @@ class PairedJoint:
             poses = np.array([invert(p) for p in given]) if side.reverse else given
         return pose_rates(cycle.times_s, poses, cycle.period_s)
 
+    def _merged_sides(self) -> set[int]:
+        """The sides whose surface casts in other sides too: merged_result sums and summarises them."""
+        casting = [side.pair.casting.name for side in self.sides]
+        return {k for k, name in enumerate(casting) if casting.count(name) > 1}
+
     def side_frames(self, cycle: Cycle, frames: range, start=None, located=None,
-                    loaded: bool = False) -> list[list[FrameResult]]:
+                    loaded: bool = False, merged=()) -> list[list[FrameResult]]:
         """Per side, its FrameResult at each frame: the primary pair solved (load mode) or
         prescribed, every other pair prescribed; reverse sides at the inverse solved pose.
         located: locate_frames(cycle, frames), if found before (kinematic cycles); loaded: the
-        prescribed sides' FrameResult.loaded in place of their full opposing points."""
+        prescribed sides' FrameResult.loaded in place of their full opposing points; merged: (with
+        loaded) the sides to leave unsummarised, whose pressures are summed and summarised later."""
         out = [[] for _ in self.sides]
+        evaluators = [partial(side.pair.evaluate_loaded, summarised=k not in merged) if loaded else side.pair.evaluate
+                      for k, side in enumerate(self.sides)]
         guess, rays = start, None
         for j, i in enumerate(frames):
             solved = {}
             for k, side in enumerate(self.sides):
                 found = located[j][k] if located is not None and j < len(located) else None
-                evaluate = side.pair.evaluate_loaded if loaded else side.pair.evaluate
+                evaluate = evaluators[k]
                 if side.reverse:
                     result = evaluate(invert(solved[side.pair_name]), found)
                 elif k == 0 and cycle.load_mode:
