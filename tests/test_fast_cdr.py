@@ -95,6 +95,37 @@ def test_element_and_damage_points_carry_each_field_at_its_precision():
         assert all(offset % 8 == 0 for _, offset, datatype in point_fields(point) if datatype == FLOAT64)
 
 
+def test_element_columns_write_each_point_as_its_fields_one_by_one_would():
+    """The three opaque blocks per point hold every field where ELEMENT_POINT puts it: the clouds
+    equal records built field by field from the loaded entries, frame by frame, in index order."""
+    from types import SimpleNamespace
+
+    from knee_sim_ros.nodes.contact_node import ELEMENT_POINT, element_columns
+    from knee_wear_core.bagio import clouds
+    rng = np.random.default_rng(4)
+    frames, n = 5, 37
+    elements = SimpleNamespace(centres_mm=rng.normal(0, 20, (n, 3)), areas_mm2=rng.uniform(0.1, 2, n))
+    pressure = np.where(rng.random((frames, n)) < 0.4, rng.uniform(0.01, 9, (frames, n)), 0.0)
+    pressure[2] = 0.0   # a frame with nothing loaded
+    velocity = rng.normal(0, 30, (frames, n, 3))
+    edges, data = element_columns(elements, pressure, velocity, 7)
+    assert data.dtype == ELEMENT_POINT and len(edges) == frames + 1
+    for i in range(frames):
+        rows = np.flatnonzero(pressure[i] > 0)
+        v = velocity[i, rows] * 1e-3
+        want = clouds.records({'x': elements.centres_mm[rows, 0] * 1e-3, 'y': elements.centres_mm[rows, 1] * 1e-3,
+                               'z': elements.centres_mm[rows, 2] * 1e-3, 'area': elements.areas_mm2[rows] * 1e-6,
+                               'pressure': pressure[i, rows] * 1e6, 'sliding_velocity_x': v[:, 0],
+                               'sliding_velocity_y': v[:, 1], 'sliding_velocity_z': v[:, 2],
+                               'sliding_velocity': np.sqrt((v * v).sum(axis=1)), 'index': rows,
+                               'cycle': np.full(len(rows), 7)}, ELEMENT_POINT)
+        got = data[edges[i]:edges[i + 1]]
+        for name in ELEMENT_POINT.names:
+            np.testing.assert_allclose(got[name], want[name], rtol=1e-6 if want[name].dtype == np.float32 else 1e-15,
+                                       err_msg=f'frame {i} {name}')
+        assert len(got) == len(rows)
+
+
 def _independent_columns(msg) -> dict:
     """A decoded PointCloud2's fields read with a strided view per field, by PointField's table."""
     codes = {1: 'i1', 2: 'u1', 3: 'i2', 4: 'u2', 5: 'i4', 6: 'u4', 7: 'f4', 8: 'f8'}

@@ -65,6 +65,7 @@ class ContactNode(Node):
         if self.first_cycle and self._state_dir:  # resumed: the cycle before began the segments
             self.joint.last_free_dofs = checkpoint.load_free_dofs(self._state_dir, self.first_cycle - 1)
         self._sizes = {s.name: len(s.elements) for s in self.joint.surfaces}
+        self._places = {s.name: _place_and_area(s.elements) for s in self.joint.surfaces}   # elements never move
         self.frames_out = 0
         self.received = {}                 # topic -> stream samples received
         self.cycles_out = 0
@@ -295,7 +296,8 @@ class ContactNode(Node):
 
     def _send_clouds(self, analysis, frames: range, arrays: dict) -> None:
         """arrays: surface -> (pressure_mpa, sliding_velocity_mm_s) of these frames."""
-        columns = {s.name: element_columns(s.elements, *arrays[s.name], analysis.index) for s in self.joint.surfaces}
+        columns = {s.name: element_columns(s.elements, *arrays[s.name], analysis.index, self._places[s.name])
+                   for s in self.joint.surfaces}
         for k, i in enumerate(frames):
             t_ns = int(analysis.times_ns[i])
             for surface in self.joint.surfaces:
@@ -329,14 +331,17 @@ class ContactNode(Node):
         self._pool = None
 
 
-def element_columns(elements, pressure_mpa, sliding_velocity_mm_s, cycle: int) -> tuple[np.ndarray, np.ndarray]:
+def element_columns(elements, pressure_mpa, sliding_velocity_mm_s, cycle: int,
+                    place_and_area: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The element clouds of F frames at once (pressure_mpa (F, n), sliding_velocity_mm_s (F, n, 3)):
     (edges (F + 1,), data (entries,) of ELEMENT_POINT);
     frame i's cloud is data[edges[i]:edges[i + 1]], the elements in contact there in index order,
     in SI. All that wear needs, and what RViz should colour. The points are written as three
     blocks of bytes (the float32 place and area, the float64 pressure and velocity, the float32
     speed and uint32 index and cycle), not field by field: eleven strided passes over a natural
-    knee's 840,000 entries a cycle were 0.13 s in the sequence the next cycle waits on."""
+    knee's 840,000 entries a cycle were 0.13 s in the sequence the next cycle waits on. Each block
+    is one opaque field (ELEMENT_BLOCKS), copied whole per point, where a column of bytes was
+    copied byte by byte. place_and_area: _place_and_area(elements), if made before."""
     pressure = pressure_mpa
     frame, rows, flat = loaded_entries(pressure)
     physics = np.empty((len(rows), 4))
@@ -345,12 +350,18 @@ def element_columns(elements, pressure_mpa, sliding_velocity_mm_s, cycle: int) -
     tail = np.empty((len(rows), 3), np.uint32)
     tail[:, 0] = np.sqrt(np.einsum('ij,ij->i', physics[:, 1:4], physics[:, 1:4])).astype(np.float32).view(np.uint32)
     tail[:, 1], tail[:, 2] = rows, cycle
-    data = np.empty((len(rows), ELEMENT_POINT.itemsize), np.uint8)
-    data[:, 0:16] = _place_and_area(elements)[rows].view(np.uint8)
-    data[:, 16:48] = physics.view(np.uint8)
-    data[:, 48:60] = tail.view(np.uint8)
+    place = _place_and_area(elements) if place_and_area is None else place_and_area
+    data = np.empty(len(rows), ELEMENT_BLOCKS)
+    data['place'] = place.view(ELEMENT_BLOCKS['place']).reshape(-1)[rows]
+    data['physics'] = physics.view(ELEMENT_BLOCKS['physics']).reshape(-1)
+    data['tail'] = tail.view(ELEMENT_BLOCKS['tail']).reshape(-1)
     edges = np.concatenate([[0], np.cumsum(np.bincount(frame, minlength=len(pressure)))])
-    return edges, data.view(ELEMENT_POINT).reshape(-1)
+    return edges, data.view(ELEMENT_POINT)
+
+
+ELEMENT_BLOCKS = np.dtype({'names': ['place', 'physics', 'tail'], 'formats': ['V16', 'V32', 'V12'],
+                           'offsets': [0, 16, 48], 'itemsize': ELEMENT_POINT.itemsize})
+"""ELEMENT_POINT as element_columns writes it: its three blocks of bytes."""
 
 
 def _place_and_area(elements) -> np.ndarray:
