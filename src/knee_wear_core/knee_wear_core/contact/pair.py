@@ -12,7 +12,7 @@ import numpy as np
 from .elements import ContactElements
 from ..errors import InputError, require
 from ..geometry.surfaces import COMPARTMENT_NAMES, Surface
-from .pressure import LAWS, Material, pressure_mpa, saturated
+from .pressure import LAWS, Material, prescribed_pressure_mpa, pressure_mpa, saturated
 from .clearance import CLEARANCE_MM, predict
 from .located import LocatedAt, pose_key
 from .nearby import Kept, Nearby, content_key
@@ -182,14 +182,20 @@ class ContactPair:
     def layer(self, target_face: np.ndarray, rows=None) -> tuple[np.ndarray, np.ndarray]:
         """Lumped thickness and damage: own values plus the target's at the hit triangle.
 
-        rows: only these elements (target_face then holds just their hits)."""
-        h = self.elements.thickness_mm if rows is None else self.elements.thickness_mm[rows]
-        delta = self.elements.damage_mm if rows is None else self.elements.damage_mm[rows]
-        h, delta = h.copy(), delta.copy()
-        if self.target_layer is not None:
+        rows: only these elements, an integer array (target_face then holds just their hits)."""
+        e = self.elements
+        if rows is None:
+            h, delta = e.thickness_mm.copy(), e.damage_mm.copy()
+        else:
+            h, delta = e.thickness_mm[rows], e.damage_mm[rows]   # gathered: copies already
+        layer = self.target_layer
+        if layer is not None and len(target_face) and target_face.min() >= 0:   # all hit (contact.raycast.Hits)
+            h += layer.thickness_mm[target_face]
+            delta += layer.damage_mm[target_face]
+        elif layer is not None:
             hit = target_face >= 0
-            h[hit] += self.target_layer.thickness_mm[target_face[hit]]
-            delta[hit] += self.target_layer.damage_mm[target_face[hit]]
+            h[hit] += layer.thickness_mm[target_face[hit]]
+            delta[hit] += layer.damage_mm[target_face[hit]]
         return h, delta
 
     def locate(self, pose: np.ndarray):
@@ -245,15 +251,18 @@ class ContactPair:
             rows = np.flatnonzero(found.target_face >= 0)
             depth, faces, points = found.interpenetration_mm[rows], found.target_face[rows], found.target_points_mm.T[rows]
         h, delta = self.layer(faces, rows)
-        pressure = pressure_mpa(self.law, self.material, depth, h, delta)[0]
+        if isinstance(found, Hits):   # a bounded hit's depth is finite
+            pressure, saturated_count = prescribed_pressure_mpa(self.law, self.material, depth, h, delta)
+        else:
+            pressure = pressure_mpa(self.law, self.material, depth, h, delta)[0]
+            saturated_count = int(saturated(self.law, depth, h, delta).sum())
         p = np.zeros(n)
         p[rows] = pressure
         loaded = np.flatnonzero(pressure > 0)
         loaded = Loaded(rows[loaded], pressure[loaded], points[loaded])
         summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa) if summarised else (None, {})
-        return FrameResult(pose, p, None, None, None, summary, compartments,
-                           int(saturated(self.law, depth, h, delta).sum()), 0, load_axis=self.load_axis,
-                           loaded=loaded)
+        return FrameResult(pose, p, None, None, None, summary, compartments, saturated_count, 0,
+                           load_axis=self.load_axis, loaded=loaded)
 
     def _result(self, pose, found, p, h, delta, iterations=0, rows=None) -> FrameResult:
         """rows: the elements h and delta hold (default: all); the others are clear of the target."""

@@ -55,3 +55,17 @@ def pressure_mpa(law: str, material: Material, interpenetration_mm, thickness_mm
 def saturated(law: str, interpenetration_mm, thickness_mm, damage_mm) -> np.ndarray:
     e = strain(interpenetration_mm, thickness_mm, damage_mm)
     return e >= (SATURATION if law == 'nonlinear' else 1.0)
+
+
+def prescribed_pressure_mpa(law: str, material: Material, interpenetration_mm, thickness_mm,
+                            damage_mm) -> tuple[np.ndarray, int]:
+    """(pressure_mpa's pressure, the count of saturated() elements) of finite interpenetrations, from
+    one strain: a prescribed pose needs no derivative, and the two took four passes each over a
+    natural knee's hits at every frame. The same numbers as those two, bit for bit."""
+    k0 = material.foundation_modulus_mpa
+    e = strain(interpenetration_mm, thickness_mm, damage_mm)
+    if law == 'linear':
+        return k0 * e, int(np.count_nonzero(e >= 1.0))
+    if law == 'nonlinear':
+        return -k0 * np.log1p(-np.minimum(e, SATURATION)), int(np.count_nonzero(e >= SATURATION))
+    raise ValueError(f'pressure law must be one of {", ".join(LAWS)}, got {law!r}')
