@@ -116,3 +116,18 @@ def test_no_contact_reports_zero_not_nan():
     assert result.summary.contact_area_mm2 == 0.0
     assert result.summary.mean_pressure_mpa == 0.0
     assert np.all(result.pressure_mpa == 0.0)
+
+
+@pytest.mark.parametrize('law', ['linear', 'nonlinear'])
+def test_a_prescribed_pose_takes_the_pressure_and_saturation_of_the_general_law_bit_for_bit(law):
+    """prescribed_pressure_mpa (one strain, no derivative) against pressure_mpa's pressure and the
+    saturated() count, over layers clear, touching, worn and crushed past saturation."""
+    from knee_wear_core.contact.pressure import prescribed_pressure_mpa, pressure_mpa, saturated
+    rng = np.random.default_rng(12)
+    h = rng.uniform(1.0, 3.0, 5000)
+    delta = rng.uniform(0.0, 0.3, 5000)
+    d = rng.uniform(-0.5, 1.2, 5000) * h   # clear, touching and through the layer
+    material = Material(10.0, 0.45)
+    p, count = prescribed_pressure_mpa(law, material, d, h, delta)
+    assert p.tobytes() == pressure_mpa(law, material, d, h, delta)[0].tobytes()
+    assert count == int(saturated(law, d, h, delta).sum()) and count > 0
