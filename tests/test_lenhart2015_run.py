@@ -41,7 +41,7 @@ def close(got, want, path='summary'):
 def outputs(tmp_path_factory):
     out = tmp_path_factory.mktemp('natural')
     for command in ('simulate', 'run'):
-        extra = ('--vtp', out / 'vtp') if command == 'simulate' else ()
+        extra = ('--vtp', out / ('vtp' if command == 'simulate' else 'run_vtp'))
         done = knee_sim(command, BAG, '--steps', 2, '--out', out / command, *extra)
         assert done.returncode == 0, done.stderr
     return out
@@ -74,6 +74,16 @@ def test_step_maps_read_back_with_the_summary_wear(outputs):
         assert np.allclose(maps.cell_data['tri.thickness'], thickness, rtol=1e-12)
         assert maps.cell_data['tri.pressure'].max() > 1e6   # the cycle's peak, Pa
         assert (outputs / 'vtp' / f'{surface}_step_0001.vtp').is_file()
+
+
+def test_run_maps_the_peak_pressures_simulate_maps(outputs):
+    """knee-sim run's last-cycle peak map comes from the element clouds it recorded (recorder), simulate's
+    from the engines' arrays: the same per-triangle pressures, and the same wear."""
+    for surface in SURFACES:
+        run, simulate = (read_vtp(outputs / d / f'{surface}_step_0002.vtp') for d in ('run_vtp', 'vtp'))
+        assert run.cell_data['tri.pressure'].max() > 1e6
+        np.testing.assert_allclose(run.cell_data['tri.pressure'], simulate.cell_data['tri.pressure'], rtol=1e-9, atol=0)
+        np.testing.assert_allclose(run.cell_data['tri.wear'], simulate.cell_data['tri.wear'], rtol=1e-9, atol=1e-300)
 
 
 def test_contact_vtp_writes_the_frame_maps_jam_writes(tmp_path):

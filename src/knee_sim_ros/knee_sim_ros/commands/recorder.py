@@ -15,7 +15,8 @@ from rclpy.serialization import deserialize_message
 from knee_wear_core.bagio import BagWriter
 
 from ..nodes.contact_node import OUTPUT_QOS
-from ..messages.conversions import cloud_fields, scatter
+from ..messages.conversions import cloud_fields
+from ..messages.fast_cdr import RawCloud
 from ..messages.msg_definitions import definition
 
 RECORD_LATCHED = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -56,8 +57,16 @@ class OutputRecorder(Node):
                                                                    'summary': deque(maxlen=self._frames)})
             curves[kind].append((cls, data))  # decoded at the end: only the last cycle is plotted
 
-    def _pressure(self, surface: str, msg) -> np.ndarray:
-        return scatter(cloud_fields(msg), 'pressure', self._sizes[surface]) / 1e6
+    def _peak_pressure_mpa(self, surface: str, clouds) -> np.ndarray:
+        """Each element's highest pressure over the clouds' frames (0 where never loaded), read
+        from their bytes as the wear node reads them (RawCloud) and kept sparse: rclpy's
+        messages and a dense array a frame took 0.3 s of the run's end on a natural knee."""
+        peak = np.zeros(self._sizes[surface])
+        for _, data in clouds:
+            fields = cloud_fields(RawCloud(data))
+            rows = fields['index'].astype(np.int64)   # once each per cloud (contact_node sends them so)
+            peak[rows] = np.maximum(peak[rows], fields['pressure'] / 1e6)
+        return peak
 
     @staticmethod
     def _summary(msg) -> tuple:
@@ -73,10 +82,9 @@ class OutputRecorder(Node):
             if len(curves['summary']) < 2:
                 continue
             rows = np.array([self._summary(deserialize_message(data, cls)) for cls, data in curves['summary']])
-            pressure = [self._pressure(surface, deserialize_message(data, cls)) for cls, data in curves['pressure']]
             out[surface] = {'time_s': (rows[:, 0] - rows[0, 0]).tolist(), 'force_n': rows[:, 1].tolist(),
                             'contact_area_mm2': rows[:, 2].tolist(), 'peak_pressure_mpa': rows[:, 3].tolist(),
-                            'peak_pressure_map_mpa': np.max(np.array(pressure), axis=0)}
+                            'peak_pressure_map_mpa': self._peak_pressure_mpa(surface, curves['pressure'])}
         return out
 
     def close(self) -> None:
