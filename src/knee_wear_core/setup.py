@@ -22,7 +22,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
     ],
-    install_requires=['setuptools', 'numpy', 'trimesh', 'embreex', 'scipy', 'mcap', 'pyyaml', 'matplotlib'],
+    install_requires=['setuptools', 'numpy', 'trimesh', 'embreex', 'xxhash', 'scipy', 'mcap', 'pyyaml', 'matplotlib'],
     zip_safe=False,
     maintainer='knee-sim developers',
     maintainer_email='dev@knee-sim.invalid',
