@@ -153,23 +153,3 @@ def test_a_held_bag_serves_the_messages_the_file_gives(name):
     topic = bag.channels[0].topic
     assert [fields(m) for m in held.messages([topic])] == [fields(m) for m in bag.messages([topic])]
     assert held.metadata == bag.metadata and held.message_count == bag.message_count
-
-
-def test_a_bag_written_without_its_data_section_crc_keeps_every_chunk_crc(tmp_path):
-    """knee-sim run's recording, as rosbag2's MCAP writer leaves it by default: the DataEnd CRC 0
-    (not computed), each chunk's CRC kept, so a damaged chunk is still refused (test_bad_crc)."""
-    from mcap.records import Chunk, DataEnd
-    from mcap.stream_reader import StreamReader
-    for data_crc in (True, False):
-        with BagWriter(tmp_path / str(data_crc), {}, chunk_size=256, data_crc=data_crc) as bag:
-            bag.add_channel('/a', 'builtin_interfaces/msg/Time')
-            for i in range(40):
-                bag.write('/a', i * 1_000_000, {'sec': i, 'nanosec': 7})
-        path = next((tmp_path / str(data_crc)).glob('*.mcap'))
-        with open(path, 'rb') as stream:
-            records = list(StreamReader(stream, validate_crcs=True, emit_chunks=True).records)
-        chunks = [r for r in records if isinstance(r, Chunk)]
-        (end,) = [r for r in records if isinstance(r, DataEnd)]
-        assert len(chunks) > 3 and all(c.uncompressed_crc != 0 for c in chunks)
-        assert (end.data_section_crc != 0) == data_crc
-        assert [m.log_time_ns for m in open_bag(tmp_path / str(data_crc)).messages()] == [i * 1_000_000 for i in range(40)]

@@ -29,7 +29,7 @@ class OutputRecorder(Node):
     def __init__(self, path, topics: dict, frames_per_cycle: int, sizes: dict, **kwargs):
         """topics: name -> (message class, type name 'pkg/msg/Type', latched); sizes: surface -> elements."""
         super().__init__('output_recorder', **kwargs)
-        self.writer = BagWriter(path, {'recorded_by': 'knee-sim run'}, data_crc=False)   # chunks keep theirs
+        self.writer = BagWriter(path, {'recorded_by': 'knee-sim run'})
         self._lock = threading.Lock()
         self.counts = {}
         self.last = {}                   # topic -> bytes of the latest message

@@ -26,18 +26,13 @@ class BagWriter:
         bag.write('/knee_sim/actuators', t_ns, {'header': ..., 'name': [...], ...})
     """
 
-    def __init__(self, path, metadata: Mapping[str, object] | None = None, chunk_size: int = CHUNK_SIZE,
-                 data_crc: bool = True):
-        """data_crc False: the DataEnd record's CRC of the whole data section is 0 ("not computed",
-        as rosbag2's MCAP writer leaves it by default); every chunk keeps its own CRC. A recording of
-        a natural-knee run is 0.6 GB, which that CRC read once more."""
+    def __init__(self, path, metadata: Mapping[str, object] | None = None, chunk_size: int = CHUNK_SIZE):
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=True)
         self.mcap_path = self.path / f'{self.path.name}_0.mcap'
         self.metadata = dict(metadata or {})
         self._stream = open(self.mcap_path, 'wb')
-        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.NONE,
-                              enable_data_crcs=data_crc)
+        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.NONE)
         self._writer.start(profile='ros2', library=LIBRARY)
         self._channels: dict[str, dict] = {}
         self._closed = False
