@@ -120,3 +120,43 @@ def test_the_loaded_elements_alone_give_the_full_arrays_numbers(knee):
         velocities = [merged_velocity([per_side[k][j] for k in femur], [rates[k][i] for k in femur], normals, pressure)
                       for per_side in (full, loaded)]
         assert np.abs(velocities[0]).max() > 0 and np.array_equal(*velocities)
+
+
+def test_kept_hits_keep_their_velocities_and_a_worn_step_gets_the_velocities_of_its_loaded_elements(knee):
+    """joint.merge keeps every kept hit's sliding velocity at its frame's rate: the next step, worn,
+    loads other elements of the same hits and takes theirs from it, the numbers of computing them
+    for those elements alone (bit for bit), on a single side's surface and on the femur's two."""
+    from knee_wear_core.joint.merge import merged_velocity
+    from knee_wear_core.wear.sliding_velocity import sliding_velocity_at
+    config, cycle = knee
+    joint = build_joint(config)
+    frames = range(30, 33)
+    first = joint.side_frames(cycle, frames, loaded=True)
+    rates = [joint._rates(cycle, side, first[k]) for k, side in enumerate(joint.sides)]
+    for surface in joint.surfaces:   # the first step fills each hit's velocities
+        mine = [k for k, side in enumerate(joint.sides) if side.pair.casting.name == surface.name]
+        for j, i in enumerate(frames):
+            merged_velocity([first[k][j] for k in mine], [rates[k][i] for k in mine], surface.elements.normals,
+                            sum(first[k][j].pressure_mpa for k in mine))
+    kept = {(k, j): first[k][j].loaded.hits.velocities[1] for k in range(len(joint.sides)) for j in range(len(frames))}
+    joint.set_damage({s.name: (np.full(len(s.elements), 0.05), np.zeros(len(s.elements))) for s in joint.surfaces})
+    worn = joint.side_frames(cycle, frames, loaded=True)
+    for surface in joint.surfaces:
+        mine = [k for k, side in enumerate(joint.sides) if side.pair.casting.name == surface.name]
+        normals = surface.elements.normals
+        for j, i in enumerate(frames):
+            parts = [worn[k][j] for k in mine]
+            assert all(part.loaded.hits is first[k][j].loaded.hits for k, part in zip(mine, parts))
+            pressure = sum(part.pressure_mpa for part in parts)
+            got = merged_velocity(parts, [rates[k][i] for k in mine], normals, pressure)
+            want = np.zeros_like(got)
+            for k, part in zip(mine, parts):
+                v = sliding_velocity_at(rates[k][i], part.loaded.target_points_mm, normals[part.loaded.rows])
+                want[part.loaded.rows] += v if len(mine) == 1 else part.loaded.pressure_mpa[:, None] * v
+            if len(mine) > 1:
+                rows = np.flatnonzero(pressure > 0)
+                want[rows] /= pressure[rows, None]
+            assert np.abs(got).max() > 0 and got.tobytes() == want.tobytes(), (surface.name, i)
+            assert all(worn[k][j].loaded.hits.velocities[1] is kept[(k, j)] for k in mine)   # reused, not recomputed
+    assert any(len(worn[k][j].loaded.rows) != len(first[k][j].loaded.rows)
+               for k in range(len(joint.sides)) for j in range(len(frames)))   # the wear changed what is loaded

@@ -63,6 +63,8 @@ class Loaded:
     rows: np.ndarray
     pressure_mpa: np.ndarray
     target_points_mm: np.ndarray
+    hits: Hits | None = None          # the bounded hits these are of, if any (joint.merge reuses them)
+    of_hits: np.ndarray | None = None  # the position of each in hits
 
 
 @dataclass
@@ -259,7 +261,7 @@ class ContactPair:
         p = np.zeros(n)
         p[rows] = pressure
         loaded = np.flatnonzero(pressure > 0)
-        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded])
+        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded], *((found, loaded) if isinstance(found, Hits) else ()))
         summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa) if summarised else (None, {})
         return FrameResult(pose, p, None, None, None, summary, compartments, saturated_count, 0,
                            load_axis=self.load_axis, loaded=loaded)

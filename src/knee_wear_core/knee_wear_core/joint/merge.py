@@ -8,7 +8,7 @@ surface's elements, or over those a pair loads.
 import numpy as np
 
 from ..contact.elements import ContactElements
-from ..contact.pair import FrameResult, summaries
+from ..contact.pair import FrameResult, Loaded, summaries
 from ..wear.sliding_velocity import sliding_velocity_at
 
 
@@ -45,7 +45,8 @@ def merged_velocity(parts: list[FrameResult], rates: list[np.ndarray], normals: 
     out = np.zeros((len(normals), 3))
     for part, rate in zip(parts, rates):
         rows, pressure, points = _loaded(part)
-        velocity = sliding_velocity_at(rate, points, normals[rows])
+        velocity = _velocity(part.loaded, rate, normals) if part.loaded is not None else \
+            sliding_velocity_at(rate, points, normals[rows])
         if len(parts) == 1:
             out[rows] = velocity
             return out
@@ -53,6 +54,21 @@ def merged_velocity(parts: list[FrameResult], rates: list[np.ndarray], normals: 
     rows = np.flatnonzero(pressure_mpa > 0)
     out[rows] /= pressure_mpa[rows, None]
     return out
+
+
+def _velocity(loaded: Loaded, rate: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """sliding_velocity_at of a side's loaded elements. Where they come from kept hits
+    (contact.located), the velocity of every hit at this rate is kept with the hits: a looped
+    cycle's later steps meet the same hits at the same rates, and only which of them are loaded
+    changes with the wear. The same numbers, row by row (tests/test_located.py)."""
+    if loaded.hits is None:
+        return sliding_velocity_at(rate, loaded.target_points_mm, normals[loaded.rows])
+    key = np.ascontiguousarray(rate).tobytes()
+    kept = getattr(loaded.hits, 'velocities', None)
+    if kept is None or kept[0] != key:
+        kept = (key, sliding_velocity_at(rate, loaded.hits.target_points_mm, normals[loaded.hits.rows]))
+        loaded.hits.velocities = kept
+    return kept[1][loaded.of_hits]
 
 
 def _loaded(part: FrameResult) -> tuple:
