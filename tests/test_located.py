@@ -160,3 +160,21 @@ def test_kept_hits_keep_their_velocities_and_a_worn_step_gets_the_velocities_of_
             assert all(worn[k][j].loaded.hits.velocities[1] is kept[(k, j)] for k in mine)   # reused, not recomputed
     assert any(len(worn[k][j].loaded.rows) != len(first[k][j].loaded.rows)
                for k in range(len(joint.sides)) for j in range(len(frames)))   # the wear changed what is loaded
+
+
+def test_a_cycle_s_pose_rates_are_computed_once_for_all_its_segments_and_again_for_other_poses(knee):
+    from knee_wear_core.geometry.transforms import invert
+    from knee_wear_core.joint.paired import pair_poses
+    from knee_wear_core.wear.sliding_velocity import pose_rates
+    config, cycle = knee
+    joint = build_joint(config)
+    for k, side in enumerate(joint.sides):
+        rates = joint._rates(cycle, side, [])
+        given = cycle.poses if side.pair_name == joint.sides[0].pair_name else pair_poses(cycle, side.pair_name)
+        poses = np.array([invert(p) for p in given]) if side.reverse else np.asarray(given)
+        assert rates.tobytes() == pose_rates(cycle.times_s, poses, cycle.period_s).tobytes()
+        assert joint._rates(cycle, side, []) is rates   # the next segment's
+    moved = dataclasses.replace(cycle, poses=np.array(cycle.poses) + np.eye(4)[None] * 0.0)
+    moved.poses[3, 0, 3] += 0.5
+    primary = joint.sides[0]
+    assert not np.array_equal(joint._rates(moved, primary, []), joint._rates(cycle, primary, []))

@@ -68,6 +68,7 @@ class PairedJoint:
         self.primary = next(s for s in surfaces if s.name == sides[0].pair.casting.name)
         self.free, self.medial_fraction = tuple(free), medial_fraction
         self.recipe, self.last_free_dofs = None, None
+        self._pose_rates = {}   # (pair, reverse) -> (the poses' key, their rates): _rates
         names = [s.name for s in surfaces]
         require(len(set(names)) == len(names), f'surfaces need distinct names, got {names}')
         self._maps = {s.name: faces_from_elements(s.pair.casting, s.elements) for s in surfaces}
@@ -159,11 +160,14 @@ class PairedJoint:
         primary = side.pair_name == self.sides[0].pair_name
         if primary and cycle.load_mode:
             require(len(results) == len(cycle), 'load mode: a paired joint solves the whole cycle at once')
-            poses = np.array([r.pose for r in results])
-        else:
-            given = np.asarray(cycle.poses if primary else pair_poses(cycle, side.pair_name))
+            return pose_rates(cycle.times_s, np.array([r.pose for r in results]), cycle.period_s)
+        given = np.asarray(cycle.poses if primary else pair_poses(cycle, side.pair_name))
+        key = (np.asarray(cycle.times_s, float).tobytes(), given.tobytes(), cycle.period_s)
+        kept = self._pose_rates   # every segment of a cycle asks, and every step of a looped one
+        if kept.get((side.pair_name, side.reverse), (None,))[0] != key:
             poses = np.array([invert(p) for p in given]) if side.reverse else given
-        return pose_rates(cycle.times_s, poses, cycle.period_s)
+            kept[(side.pair_name, side.reverse)] = (key, pose_rates(cycle.times_s, poses, cycle.period_s))
+        return kept[(side.pair_name, side.reverse)][1]
 
     def _merged_sides(self) -> set[int]:
         """The sides whose surface casts in other sides too: merged_result sums and summarises them."""
