@@ -133,7 +133,10 @@ def summaries_of(elements: ContactElements, loaded: np.ndarray, p: np.ndarray) -
     weights = elements.resultant_weights[loaded]
     present = [(code, name) for code, name in COMPARTMENT_NAMES.items() if code in elements.compartment_masks]
     codes = elements.compartment[loaded] if present else None
-    compartments = {name: _summary(p[codes == code], weights[codes == code]) for code, name in present}
+    compartments = {}
+    for code, name in present:
+        mine = codes == code
+        compartments[name] = _summary(p[mine], weights[mine])
     return _summary(p, weights), compartments
 
 
