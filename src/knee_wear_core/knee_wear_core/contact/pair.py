@@ -264,7 +264,8 @@ class ContactPair:
         p = np.zeros(n)
         p[rows] = pressure
         loaded = np.flatnonzero(pressure > 0)
-        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded], *((found, loaded) if isinstance(found, Hits) else ()))
+        of = (found, loaded) if isinstance(found, Hits) else (None, None)   # kept hits keep their velocities
+        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded], *of)
         summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa) if summarised else (None, {})
         return FrameResult(pose, p, None, None, None, summary, compartments, saturated_count, 0,
                            load_axis=self.load_axis, loaded=loaded)
