@@ -194,11 +194,8 @@ class ContactPair:
         else:
             h, delta = e.thickness_mm[rows], e.damage_mm[rows]   # gathered: copies already
         layer = self.target_layer
-        if layer is not None and len(target_face) and target_face.min() >= 0:   # all hit (contact.raycast.Hits)
-            h += layer.thickness_mm[target_face]
-            delta += layer.damage_mm[target_face]
-        elif layer is not None:
-            hit = target_face >= 0
+        if layer is not None:
+            hit = slice(None) if target_face.min(initial=0) >= 0 else target_face >= 0   # all hit (Hits): no mask
             h[hit] += layer.thickness_mm[target_face[hit]]
             delta[hit] += layer.damage_mm[target_face[hit]]
         return h, delta
@@ -250,13 +247,14 @@ class ContactPair:
         only then (joint.merge.merged_result)."""
         found = located if located is not None else self.locate(pose)
         n = len(self.elements)
-        if isinstance(found, Hits):
+        hits = found if isinstance(found, Hits) else None
+        if hits is not None:
             rows, depth, faces, points = found.rows, found.depth_mm, found.target_face, found.target_points_mm
         else:
             rows = np.flatnonzero(found.target_face >= 0)
             depth, faces, points = found.interpenetration_mm[rows], found.target_face[rows], found.target_points_mm.T[rows]
         h, delta = self.layer(faces, rows)
-        if isinstance(found, Hits):   # a bounded hit's depth is finite
+        if hits is not None:   # a bounded hit's depth is finite
             pressure, saturated_count = prescribed_pressure_mpa(self.law, self.material, depth, h, delta)
         else:
             pressure = pressure_mpa(self.law, self.material, depth, h, delta)[0]
@@ -264,8 +262,7 @@ class ContactPair:
         p = np.zeros(n)
         p[rows] = pressure
         loaded = np.flatnonzero(pressure > 0)
-        of = (found, loaded) if isinstance(found, Hits) else (None, None)   # kept hits keep their velocities
-        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded], *of)
+        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded], hits, loaded if hits is not None else None)
         summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa) if summarised else (None, {})
         return FrameResult(pose, p, None, None, None, summary, compartments, saturated_count, 0,
                            load_axis=self.load_axis, loaded=loaded)

@@ -6,7 +6,7 @@ target geometry. Embree (embreex, through trimesh) finds the hit triangle in flo
 distance is then recomputed in float64 on that triangle's plane, which makes it exact to
 rounding for the faceted surface.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
@@ -252,6 +252,9 @@ class Hits:
     target_points_mm: np.ndarray  # (k, 3) target frame
     target_normals_local: np.ndarray   # (k, 3)
     ray_directions: np.ndarray    # (k, 3) target frame
+    velocities: tuple | None = field(default=None, repr=False, compare=False)
+    """(pose rate's bytes, (k, 3) sliding velocity of every hit at that rate), kept by joint.merge:
+    a looped cycle's later steps meet these hits at the same rate again."""
 
 
 def probe_from_hits(hits: Hits) -> Probe:

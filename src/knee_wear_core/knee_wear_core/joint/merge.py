@@ -64,7 +64,7 @@ def _velocity(loaded: Loaded, rate: np.ndarray, normals: np.ndarray) -> np.ndarr
     if loaded.hits is None:
         return sliding_velocity_at(rate, loaded.target_points_mm, normals[loaded.rows])
     key = np.ascontiguousarray(rate).tobytes()
-    kept = getattr(loaded.hits, 'velocities', None)
+    kept = loaded.hits.velocities
     if kept is None or kept[0] != key:
         kept = (key, sliding_velocity_at(rate, loaded.hits.target_points_mm, normals[loaded.hits.rows]))
         loaded.hits.velocities = kept
