@@ -206,6 +206,21 @@ def test_contact_node_publishes_the_contact_engine_numbers(bag, config):
         np.testing.assert_allclose(pose, primary[i].pose, atol=1e-9)
 
 
+def test_the_contact_node_is_between_cycles_while_it_holds_the_next_cycle_for_its_damage():
+    """knee-sim run holds its replay while the contact node is between cycles, so that no cycle
+    of samples queues on the executor ahead of the damage the next cycle waits for. The
+    contact thread takes the next cycle out of the queue before it waits: holding it there,
+    with none queued behind it, is between cycles too."""
+    config = {'contact_mode': 'kinematic', 'grid_per_compartment': 8, 'steps': 2}
+    with ros_context() as (context, executor, nodes):
+        graph = start_graph(context, executor, nodes, 'dm_fluoro_gait', config, wear=False)  # no damage comes
+        contact = graph.contact
+        assert spin_until(executor, lambda: contact.cycles_out == 1 and contact.cycles_framed == 2, 30)
+        assert spin_until(executor, contact.between_cycles, 2)   # the thread has taken cycle 1 by now
+        spin_until(executor, lambda: False, 0.3)
+        assert contact.between_cycles()   # and stays so: no damage comes
+
+
 def test_replay_publish_time_error_at_1khz():
     """The DM simulator bag's 1 kHz actuator stream: publish wall time minus schedule, per message.
 

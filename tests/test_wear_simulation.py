@@ -149,3 +149,22 @@ def test_the_sums_over_loaded_entries_equal_the_dense_formulas():
                                (sliding_distance_m(speed, durations) * (pressure > 0)).sum(axis=0), rtol=1e-14, atol=0)
     assert np.array_equal(damage.peak_pressure_mpa, pressure.max(axis=0))
     assert np.count_nonzero(damage.wear_mm) > n // 2   # the sums are not trivially zero
+
+
+def test_the_peak_pressure_of_loaded_entries_is_each_element_s_highest_in_frame_order_or_not():
+    """The peak is taken a frame at a time where the entries come in frame order (as the element
+    clouds bring them), element by element where they do not: the same numbers either way."""
+    from knee_wear_core.joint.simulation import LoadedEntries, accumulate_entries
+    joint = pin_on_plate()
+    surface = joint.surfaces[0]
+    n, frames = len(surface.elements), 30
+    rng = np.random.default_rng(11)
+    pressure = np.where(rng.random((frames, n)) < 0.2, rng.random((frames, n)) * 20, 0.0)
+    entries = LoadedEntries.from_dense(np.linspace(0, 1, frames, endpoint=False), pressure,
+                                       rng.normal(size=(frames, n, 3)), 1.0)
+    shuffled = rng.permutation(len(entries.element))
+    unordered = LoadedEntries(entries.times_s, entries.frame[shuffled], entries.element[shuffled],
+                              entries.pressure_mpa[shuffled], entries.sliding_velocity_mm_s[shuffled], 1.0)
+    for given in (entries, unordered):
+        assert np.array_equal(accumulate_entries(surface, given).peak_pressure_mpa, pressure.max(axis=0))
+    assert np.count_nonzero(pressure.max(axis=0)) > n // 2

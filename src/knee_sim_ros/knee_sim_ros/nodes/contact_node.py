@@ -81,6 +81,7 @@ class ContactNode(Node):
         self._deferred = None              # (analysis, contact) whose resultants are not out yet
         self._ahead = None                 # (analysis, cycle) the workers are locating ahead
         self._between_cycles = False       # a cycle is solved and the next not yet begun (between_cycles)
+        self._holding_next = False         # the contact thread has the next cycle and waits for its damage
         self._stop = False
         self.failure = None                # why the contact thread stopped (knee-sim run stops on it)
         self._make_publishers()
@@ -204,8 +205,12 @@ class ContactNode(Node):
                 continue
             if analysis is None:  # stop()
                 return
-            if not self._wait_for_damage(analysis.index):
-                return
+            self._holding_next = True
+            try:
+                if not self._wait_for_damage(analysis.index):
+                    return
+            finally:
+                self._holding_next = False
             try:
                 self._analyse(analysis)
             except InputError as error:
@@ -270,8 +275,11 @@ class ContactNode(Node):
 
     def between_cycles(self) -> bool:
         """A cycle's results are going out and the next cycle, framed already, waits for the damage
-        they bring back: the sequence no worker can help with (in-process replays hold meanwhile)."""
-        return self._between_cycles and not self._cycles.empty()
+        they bring back: the sequence no worker can help with (in-process replays hold meanwhile).
+        The next cycle waits in the queue, or in the contact thread's hands once it has taken it:
+        a replay let go then put a whole cycle of samples to frame ahead of the damage, on the one
+        executor that delivers it (0.3 s of a natural-knee step, at two steps in ten)."""
+        return self._between_cycles and (self._holding_next or not self._cycles.empty())
 
     def _publish_deferred(self) -> None:
         if self._deferred is not None:

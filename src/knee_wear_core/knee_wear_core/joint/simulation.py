@@ -21,6 +21,7 @@ from ..wear.creep import SECONDS_PER_MINUTE, creep_increment_mm, mean_pressure_m
 from ..wear.crossing import crossing
 from ..wear.cycle import Cycle
 from ..errors import InputError, require
+from ..geometry.transforms import dot_rows
 from .model import Joint, SurfaceFrames, WearSurface
 from .schedule import DEFAULT_FIRST_STEP_CYCLES, step_cycles
 from ..wear.sliding_velocity import frame_durations_s, sliding_velocity
@@ -103,20 +104,21 @@ def accumulate_entries(surface: WearSurface, entries: LoadedEntries, dense=None)
     came from, if at hand, for a cross-shear law)."""
     count = len(surface.elements)
     p, frame, element, velocity = entries.pressure_mpa, entries.frame, entries.element, entries.sliding_velocity_mm_s
-    bad = ~np.isfinite(p) | (p < 0)
-    if np.any(bad):
+    lowest = p.min() if len(p) else 1.0
+    if not (lowest >= 0 and np.isfinite(p.max(initial=0.0))):   # a NaN fails both: min and max carry it
+        bad = ~np.isfinite(p) | (p < 0)
         i = int(np.flatnonzero(bad)[0])
         raise InputError(f'surface {surface.name}: pressure at frame {int(frame[i])}, element {int(element[i])} '
                          f'is {float(p[i])!r} MPa; pressures must be finite and >= 0 ({int(bad.sum())} bad values)')
     require(len(element) == 0 or (0 <= element.min() and element.max() < count),
             f'surface {surface.name}: an element index outside 0..{count - 1}')
-    if not np.all(p > 0):   # an entry at zero pressure carries no load: it neither wears nor creeps
+    if not lowest > 0:   # an entry at zero pressure carries no load: it neither wears nor creeps
         keep = p > 0
         p, frame, element, velocity = p[keep], frame[keep], element[keep], velocity[keep]
     check_wear_factor(surface.wear_factor, surface.name)
     durations = frame_durations_s(entries.times_s, entries.period_s)
     dt = durations[frame]
-    speed = np.linalg.norm(velocity, axis=-1)
+    speed = np.sqrt(dot_rows(velocity, velocity))   # np.linalg.norm's numbers bit for bit, at a third of its cost
     k = surface.wear_factor
     if surface.wear_law is not None:
         pressure, velocity_mm_s = dense if dense is not None else entries.dense(count)
@@ -128,10 +130,24 @@ def accumulate_entries(surface: WearSurface, entries: LoadedEntries, dense=None)
 
     def per_element(values):
         return np.bincount(element, weights=values, minlength=count)
-    peak = np.zeros(count)
-    np.maximum.at(peak, element, p)
     return SurfaceCycleDamage(per_element(k * p * distance_m), per_element(p * minutes), per_element(minutes),
-                              per_element(distance_m), peak)
+                              per_element(distance_m), _highest(p, frame, element, count))
+
+
+def _highest(values: np.ndarray, frame: np.ndarray, element: np.ndarray, count: int) -> np.ndarray:
+    """Each element's highest value over the entries (0 where it has none). Loaded entries name
+    an element once a frame, in frame order (LoadedEntries), so a frame at a time is one gather,
+    maximum and scatter: np.maximum.at over a natural femur's cycle took six times as long."""
+    highest = np.zeros(count)
+    steps = np.diff(frame)
+    if np.any(steps < 0):   # not in frame order: element by element
+        np.maximum.at(highest, element, values)
+        return highest
+    cuts = [0, *(np.flatnonzero(steps) + 1), len(frame)]
+    for start, stop in zip(cuts[:-1], cuts[1:]):
+        rows = element[start:stop]
+        highest[rows] = np.maximum(highest[rows], values[start:stop])
+    return highest
 
 
 def accumulate_cycle(surfaces: list[WearSurface], frames: dict, name: str = 'cycle',

@@ -184,7 +184,12 @@ CURVE_MARGINS = {'left': 0.12, 'right': 0.97, 'bottom': 0.07, 'top': 0.95, 'hspa
 """Fixed margins where tight_layout would measure every label: it took half of each picture's time."""
 
 
+PNG_COMPRESSION = 1
+"""zlib level of the PNGs: at level 6 (Pillow's default) encoding took 0.13 s of a map's 0.45 s, at
+level 1 0.05 s, for files a quarter larger (a smooth natural-femur map: 183 -> 227 kB)."""
+
+
 def _save(figure, path: Path) -> None:
     import matplotlib.pyplot as plt
-    figure.savefig(path)
+    figure.savefig(path, pil_kwargs={'compress_level': PNG_COMPRESSION})
     plt.close(figure)
