@@ -375,3 +375,33 @@ def test_an_index_out_of_order_or_repeated_is_refused_and_one_out_of_order_is_ta
     repeated = {'pressure': np.ones(3), 'index': np.array([4.0, 1.0, 4.0])}
     with pytest.raises(InputError, match='repeated'):
         checked_fields(cloud('s', 1, repeated), ('pressure',), 8, indexed=True)
+
+
+def test_transform_reader_gives_rclpy_s_stamp_and_floats_for_every_shipped_pose_and_refuses_short_bytes():
+    """The contact node reads its pose streams raw: each shipped fluoroscopy sample, and ones with
+    frame names of every length (every alignment of the floats), give what rclpy's message holds."""
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import serialize_message
+
+    from knee_sim_ros.messages.fast_cdr import read_transform
+    from knee_wear_core.bagio import open_bag
+    from knee_wear_core.errors import InputError
+    samples = [raw.data for bag in ('dm_fluoro_gait', 'lenhart2015_natural_gait') for raw in open_bag(f'bags/{bag}').messages()
+               if raw.channel.topic.startswith('/knee_sim/fluoroscopy')]
+    rng = np.random.default_rng(5)
+    for length in range(9):
+        msg = TransformStamped()
+        msg.header.frame_id, msg.child_frame_id = 'f' * length, 'c' * (8 - length)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1_700_000_000 + length, 999_999_999 - length
+        t, r = msg.transform.translation, msg.transform.rotation
+        t.x, t.y, t.z, r.x, r.y, r.z, r.w = (float(v) for v in rng.normal(size=7))
+        samples.append(serialize_message(msg))
+    assert len(samples) > 500
+    for data in samples:
+        msg = deserialize_message(data, TransformStamped)
+        t, r = msg.transform.translation, msg.transform.rotation
+        assert read_transform(data) == (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec,
+                                        (t.x, t.y, t.z), (r.x, r.y, r.z, r.w))
+    for cut in (3, 20, len(samples[0]) - 1):
+        with pytest.raises(InputError, match='TransformStamped'):
+            read_transform(samples[0][:cut])

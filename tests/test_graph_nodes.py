@@ -660,3 +660,31 @@ def test_a_bad_actuator_sample_in_a_batch_is_refused_alone(monkeypatch):
     assert [t for t, _ in taken] == [1_000_000 * (i + 1) for i in range(6)]
     assert [value['axial_force'] for _, value in taken] == [500.0 + i for i in range(6)]
     assert node.received[pipeline.ACTUATOR_TOPIC] == 7
+
+
+def test_a_bad_pose_sample_is_refused_alone_naming_its_topic(monkeypatch):
+    """The contact node reads its pose streams raw: a truncated sample is refused with a message
+    naming the topic, and the good samples around it are taken, in order, with rclpy's floats."""
+    from geometry_msgs.msg import TransformStamped
+    from rclpy.serialization import serialize_message
+    good = []
+    for i in range(4):   # stamps 1..4 ms
+        message = TransformStamped()
+        message.header.stamp.nanosec = 1_000_000 * (i + 1)
+        message.transform.translation.x, message.transform.rotation.w = 0.001 * i, 1.0
+        good.append(serialize_message(message))
+    with ros_context() as (context, executor, nodes):
+        node = add(executor, nodes, ContactNode(context=context, parameter_overrides=parameters(
+            grid_per_compartment=8, contact_workers=0, cycle_period_s=1.0)))
+        errors = []
+        logger = node.get_logger()
+        monkeypatch.setattr(node, 'get_logger', lambda: SimpleNamespace(error=errors.append, info=logger.info,
+                                                                        warning=logger.warning))
+        topic, stream = next(iter(pipeline.pose_streams(node.config).items()))
+        for data in good[:2] + [good[2][:30]] + good[2:]:
+            node._on_pose(data, topic, stream)
+    assert len(errors) == 1 and errors[0].startswith(f'{topic}: pose sample refused: TransformStamped of 30 bytes'), errors
+    taken = [(t, value) for kind, t, value in node._pending if kind == stream]
+    assert [t for t, _ in taken] == [1_000_000 * (i + 1) for i in range(4)]
+    assert [pose[0, 3] for _, pose in taken] == [0.001 * i * 1000.0 for i in range(4)]   # mm
+    assert node.received[topic] == 5

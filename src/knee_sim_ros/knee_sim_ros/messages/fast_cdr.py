@@ -190,6 +190,27 @@ def transform_cdr(frame_id: str, t_ns: int, child_frame_id: str, translation, ro
     return out.bytes()
 
 
+def read_transform(data: bytes) -> tuple[int, tuple, tuple]:
+    """geometry_msgs/TransformStamped from its CDR bytes: (stamp_ns, translation, rotation x y z w),
+    the floats rclpy's message holds. A pose stream's rclpy message took most of the contact
+    node's 0.28 ms a sample (its objects, not the CDR)."""
+    from knee_wear_core.errors import InputError
+    view = memoryview(data)
+    if len(view) < 16 or bytes(view[:2]) != HEADER[:2]:
+        raise InputError('not a little-endian CDR TransformStamped')
+    sec, nanosec, frame_length = struct.unpack_from('<iII', view, 4)
+    position = 16 + frame_length                      # past header.frame_id
+    position += -(position - 4) % 4
+    if position + 4 > len(view):
+        raise InputError(f'TransformStamped of {len(view)} bytes ends early')
+    position += 4 + int.from_bytes(view[position:position + 4], 'little')   # past child_frame_id
+    position += -(position - 4) % 8
+    if position + 56 != len(view):
+        raise InputError(f'TransformStamped of {len(view)} bytes: its seven float64 end at {position + 56}')
+    values = struct.unpack_from('<7d', view, position)
+    return sec * 1_000_000_000 + nanosec, values[:3], values[3:]
+
+
 class RawCloud:
     """A PointCloud2 read from its CDR bytes, with the attributes conversions.checked_fields uses."""
 

@@ -21,11 +21,12 @@ from sensor_msgs.msg import JointState, PointCloud2
 from knee_wear_core.run import checkpoint, pipeline
 from knee_wear_core.errors import InputError
 from knee_wear_core.bagio import clouds
-from knee_wear_core.bagio.samples import actuator_channels, actuator_values, pose_mm, stamp_ns
+from knee_wear_core.bagio.samples import actuator_channels, actuator_values, pose_mm
 from knee_wear_core.joint.simulation import loaded_entries
 
 from ..messages.conversions import checked_fields, pose_mm_to_transform_cdr
-from ..messages.fast_cdr import JointStateReader, RawCloud, cloud_cdr, diagnostic_array_cdr, wrench_cdr
+from ..messages.fast_cdr import (JointStateReader, RawCloud, cloud_cdr, diagnostic_array_cdr, read_transform,
+                                 wrench_cdr)
 from .experiment import LATCHED, ExperimentListener
 from ..parameters.pipeline import declare_pipeline, surface_topic
 
@@ -88,8 +89,8 @@ class ContactNode(Node):
         self.experiment = ExperimentListener(self, self._start_framing)
         for topic, stream in pipeline.pose_streams(self.config).items():  # every pair's pose stream
             self.create_subscription(TransformStamped, topic,
-                                     lambda msg, topic=topic, stream=stream: self._on_pose(msg, topic, stream),
-                                     STREAM_QOS)
+                                     lambda data, topic=topic, stream=stream: self._on_pose(data, topic, stream),
+                                     STREAM_QOS, raw=True)
         self._joint_state = JointStateReader()
         self._actuator_samples = []        # raw, not yet read (_read_actuators)
         self.create_subscription(JointState, pipeline.ACTUATOR_TOPIC, self._on_actuators, STREAM_QOS, raw=True)
@@ -125,11 +126,16 @@ class ContactNode(Node):
     def _count(self, topic: str) -> None:
         self.received[topic] = self.received.get(topic, 0) + 1
 
-    def _on_pose(self, msg: TransformStamped, topic: str, stream: str) -> None:
+    def _on_pose(self, data: bytes, topic: str, stream: str) -> None:
+        """Taken raw (fast_cdr.read_transform): the floats of rclpy's message, without its objects."""
         self._count(topic)
-        tr, q = msg.transform.translation, msg.transform.rotation
-        self._feed(stream, stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
-                   pose_mm((tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
+        try:
+            t_ns, translation, rotation = read_transform(data)
+            pose = pose_mm(translation, rotation)
+        except InputError as error:
+            self.get_logger().error(f'{topic}: pose sample refused: {error}')
+            return
+        self._feed(stream, t_ns, pose)
 
     def _on_actuators(self, data: bytes) -> None:
         """Taken raw and read in batches (ACTUATOR_BATCH, or after ACTUATOR_WAIT_S): at 1 kHz,

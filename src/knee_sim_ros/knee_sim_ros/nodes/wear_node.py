@@ -51,6 +51,17 @@ float64, 8-byte aligned after the float32 position and the step."""
 DAMAGE_FIELDS = list(DAMAGE_POINT.names)
 
 
+def _vectors(fields: dict, name: str, scale: float) -> np.ndarray:
+    """(n, 3) of the fields name_x, name_y, name_z divided by scale, each column written in place:
+    stacking the three columns and dividing the stack took twice as long (a natural femur's cloud),
+    for the same numbers."""
+    columns = [fields[f'{name}_{a}'] for a in 'xyz']
+    out = np.empty((len(columns[0]), 3))
+    for k, column in enumerate(columns):
+        np.divide(column, scale, out=out[:, k])
+    return out
+
+
 class WearNode(Node):
     def __init__(self, pool=None, **kwargs):
         """pool: a ContactPool whose painter processes build the worn geometry (knee-sim run);
@@ -146,7 +157,7 @@ class WearNode(Node):
             return
         if len(fields['cycle']) and int(fields['cycle'][0]) != self.state.step:
             return  # a cycle already applied (republished for a restart) or not ours
-        velocity = np.stack([fields[f'sliding_velocity_{a}'] for a in 'xyz'], axis=1) / MM
+        velocity = _vectors(fields, 'sliding_velocity', MM)
         frames = self._frames[name]
         if frames and msg.stamp_ns <= frames[-1][0]:
             self.get_logger().warning(f'{name}: frame at {msg.stamp_ns} ns is not after the last; '
