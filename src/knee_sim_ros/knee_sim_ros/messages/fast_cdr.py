@@ -192,8 +192,8 @@ def transform_cdr(frame_id: str, t_ns: int, child_frame_id: str, translation, ro
 
 def read_transform(data: bytes) -> tuple[int, tuple, tuple]:
     """geometry_msgs/TransformStamped from its CDR bytes: (stamp_ns, translation, rotation x y z w),
-    the floats rclpy's message holds. A pose stream's rclpy message took most of the contact
-    node's 0.28 ms a sample (its objects, not the CDR)."""
+    the floats rclpy's message holds. Through rclpy's message objects the contact node took
+    0.28 ms a pose sample."""
     from knee_wear_core.errors import InputError
     view = memoryview(data)
     if len(view) < 16 or bytes(view[:2]) != HEADER[:2]:

@@ -284,7 +284,7 @@ class ContactNode(Node):
         they bring back: the sequence no worker can help with (in-process replays hold meanwhile).
         The next cycle waits in the queue, or in the contact thread's hands once it has taken it:
         a replay let go then put a whole cycle of samples to frame ahead of the damage, on the one
-        executor that delivers it (0.3 s of a natural-knee step, at two steps in ten)."""
+        executor that delivers it (0.28-0.44 s of a natural-knee step, at two steps in ten)."""
         return self._between_cycles and (self._holding_next or not self._cycles.empty())
 
     def _publish_deferred(self) -> None:

@@ -104,7 +104,7 @@ def accumulate_entries(surface: WearSurface, entries: LoadedEntries, dense=None)
     came from, if at hand, for a cross-shear law)."""
     count = len(surface.elements)
     p, frame, element, velocity = entries.pressure_mpa, entries.frame, entries.element, entries.sliding_velocity_mm_s
-    lowest = p.min() if len(p) else 1.0
+    lowest = p.min(initial=np.inf)
     if not (lowest >= 0 and np.isfinite(p.max(initial=0.0))):   # a NaN fails both: min and max carry it
         bad = ~np.isfinite(p) | (p < 0)
         i = int(np.flatnonzero(bad)[0])
@@ -118,7 +118,7 @@ def accumulate_entries(surface: WearSurface, entries: LoadedEntries, dense=None)
     check_wear_factor(surface.wear_factor, surface.name)
     durations = frame_durations_s(entries.times_s, entries.period_s)
     dt = durations[frame]
-    speed = np.sqrt(dot_rows(velocity, velocity))   # np.linalg.norm's numbers bit for bit, at a third of its cost
+    speed = np.sqrt(dot_rows(velocity, velocity))   # np.linalg.norm's numbers bit for bit, in 0.36-0.40 of its time
     k = surface.wear_factor
     if surface.wear_law is not None:
         pressure, velocity_mm_s = dense if dense is not None else entries.dense(count)
