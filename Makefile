@@ -30,7 +30,7 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -rs --durations=25 tests
 
-BENCHES := bench/closed_form.py bench/contact.py bench/wear.py bench/graph.py bench/replay.py bench/sweep.py
+BENCHES := bench/closed_form.py bench/contact.py bench/wear.py bench/graph.py bench/replay.py bench/sweep.py bench/recorder.py
 
 bench: $(STAMP)
 	for b in $(BENCHES); do $(BIN)/python $$b || exit 1; done

@@ -153,3 +153,23 @@ def test_a_held_bag_serves_the_messages_the_file_gives(name):
     topic = bag.channels[0].topic
     assert [fields(m) for m in held.messages([topic])] == [fields(m) for m in bag.messages([topic])]
     assert held.metadata == bag.metadata and held.message_count == bag.message_count
+
+
+@pytest.mark.parametrize('crcs', [True, False])
+def test_a_bag_written_without_checksums_reads_the_same_in_every_reader(tmp_path, crcs):
+    """The recorder writes outputs.mcap without chunk checksums (BagWriter crcs=False): the chunks
+    say 0 (not computed), and rosbags, mcap_ros2 and ours read it as the checksummed file."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+    path = tmp_path / ('crc' if crcs else 'plain')
+    with BagWriter(path, {'subject': 'x'}, chunk_size=4096, crcs=crcs) as bag:
+        bag.add_channel('/knee_sim/contact/tibia/summary', 'diagnostic_msgs/msg/KeyValue')
+        for i in range(50):
+            bag.write('/knee_sim/contact/tibia/summary', 1_000_000 * (i + 1), {'key': f'frame {i}', 'value': 'x' * 200})
+    with open(bag.mcap_path, 'rb') as stream:
+        chunk_crcs = [r.uncompressed_crc for r in StreamReader(stream, emit_chunks=True).records if isinstance(r, Chunk)]
+    assert len(chunk_crcs) > 1
+    assert (0 not in chunk_crcs) if crcs else set(chunk_crcs) == {0}
+    mine = ours(path)
+    assert _raw(with_rosbags(path)) == _raw(mine) == _raw(with_mcap_ros2(path))
+    assert len(mine['/knee_sim/contact/tibia/summary']) == 50

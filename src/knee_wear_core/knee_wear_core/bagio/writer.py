@@ -26,13 +26,19 @@ class BagWriter:
         bag.write('/knee_sim/actuators', t_ns, {'header': ..., 'name': [...], ...})
     """
 
-    def __init__(self, path, metadata: Mapping[str, object] | None = None, chunk_size: int = CHUNK_SIZE):
+    def __init__(self, path, metadata: Mapping[str, object] | None = None, chunk_size: int = CHUNK_SIZE,
+                 crcs: bool = True):
+        """crcs: give each chunk (and the summary) its CRC-32, which readers then check; without,
+        the fields hold 0, which the MCAP spec reads as not computed (rosbag2's fast-write preset
+        writes so). Without, writing 206 MB of 206 kB messages took 0.82-0.84 of the CPU time
+        (bench/recorder.py)."""
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=True)
         self.mcap_path = self.path / f'{self.path.name}_0.mcap'
         self.metadata = dict(metadata or {})
         self._stream = open(self.mcap_path, 'wb')
-        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.NONE)
+        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.NONE,
+                              enable_crcs=crcs)
         self._writer.start(profile='ros2', library=LIBRARY)
         self._channels: dict[str, dict] = {}
         self._closed = False

@@ -130,13 +130,13 @@ def summaries(elements: ContactElements, pressure: np.ndarray) -> tuple[Summary,
 
 def summaries_of(elements: ContactElements, loaded: np.ndarray, p: np.ndarray) -> tuple[Summary, dict]:
     """summaries from the loaded elements' rows (ascending) and pressures alone."""
-    weights = elements.resultant_weights[loaded]
+    weights = np.take(elements.resultant_weights, loaded, axis=0)   # rows by take: transforms.put_rows
     present = [(code, name) for code, name in COMPARTMENT_NAMES.items() if code in elements.compartment_masks]
     codes = elements.compartment[loaded] if present else None
     compartments = {}
     for code, name in present:
         mine = codes == code
-        compartments[name] = _summary(p[mine], weights[mine])
+        compartments[name] = _summary(np.compress(mine, p), np.compress(mine, weights, axis=0))
     return _summary(p, weights), compartments
 
 
@@ -262,7 +262,8 @@ class ContactPair:
         p = np.zeros(n)
         p[rows] = pressure
         loaded = np.flatnonzero(pressure > 0)
-        loaded = Loaded(rows[loaded], pressure[loaded], points[loaded], hits, loaded if hits is not None else None)
+        loaded = Loaded(rows[loaded], pressure[loaded], np.take(points, loaded, axis=0), hits,
+                        loaded if hits is not None else None)
         summary, compartments = summaries_of(self.elements, loaded.rows, loaded.pressure_mpa) if summarised else (None, {})
         return FrameResult(pose, p, None, None, None, summary, compartments, saturated_count, 0,
                            load_axis=self.load_axis, loaded=loaded)

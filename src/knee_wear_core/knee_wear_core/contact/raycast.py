@@ -286,13 +286,15 @@ def nearest_hits(centres_mm: np.ndarray, normals: np.ndarray, engine: RayEngine,
     n = len(normals)
     rows = np.arange(n) if rows is None else rows
     rotation = target_pose[:3, :3]
-    origins = (centres_mm[rows] - target_pose[:3, 3]) @ rotation    # the target's frame
-    directions = normals[rows] @ -rotation
+    origins = (np.take(centres_mm, rows, axis=0) - target_pose[:3, 3]) @ rotation    # the target's frame
+    directions = np.take(normals, rows, axis=0) @ -rotation   # rows by take and compress: transforms.put_rows
     face = engine.first_face_rows(origins, directions, max_mm)
     hit = np.flatnonzero(face >= 0)
     faces = face[hit]
-    m, ray, start = engine.face_normals[faces], directions[hit], origins[hit]
+    m, ray, start = (np.take(engine.face_normals, faces, axis=0), np.take(directions, hit, axis=0),
+                     np.take(origins, hit, axis=0))
     t = (engine.plane_offsets[faces] - dot_rows(start, m)) / dot_rows(m, ray)
     keep = (t > 0) & (t < max_mm)
-    hit, faces, m, ray, start, t = hit[keep], faces[keep], m[keep], ray[keep], start[keep], t[keep]
+    hit, faces, t = hit[keep], faces[keep], t[keep]
+    m, ray, start = (np.compress(keep, a, axis=0) for a in (m, ray, start))
     return Hits(n, rows[hit], t, faces, start + t[:, None] * ray, m, ray)

@@ -3,9 +3,11 @@
 The DM fluoroscopy convention (NOTICE of data/dm_tka) is intrinsic x-y-z, so it is the default
 everywhere a pose is given as three angles.
 """
+import math
+
 import numpy as np
 
-from ..errors import require
+from ..errors import InputError, require
 
 
 def rotation_x(angle_rad: float) -> np.ndarray:
@@ -62,11 +64,15 @@ def axis_angle_matrix(axis, angle_rad: float) -> np.ndarray:
 
 
 def quaternion_to_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """Unit quaternion (ROS order x, y, z, w) to a rotation matrix."""
-    q = np.array([x, y, z, w], float)
-    norm = np.linalg.norm(q)
-    require(norm > 0 and np.isfinite(norm), f'quaternion {q.tolist()} is not a rotation')
-    x, y, z, w = q / norm
+    """Unit quaternion (ROS order x, y, z, w) to a rotation matrix.
+
+    The entries are worked in Python floats, not numpy scalars: the same IEEE operations in the
+    same order, so the same bits, at 22 us a call against 37 (knee-sim run converts every pose
+    sample of its streams). The norm stays numpy's, whose summation order Python's would not keep."""
+    norm = float(np.linalg.norm(np.array([x, y, z, w], float)))
+    if not (norm > 0 and math.isfinite(norm)):   # the message only when refused
+        raise InputError(f'quaternion {[float(x), float(y), float(z), float(w)]} is not a rotation')
+    x, y, z, w = float(x) / norm, float(y) / norm, float(z) / norm, float(w) / norm
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -113,6 +119,15 @@ def into_frame_matrix(pose: np.ndarray) -> np.ndarray:
 def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(n,): the dot product of each row of two (n, 3) arrays."""
     return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
+
+
+def put_rows(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
+    """out[rows] = values for a C-contiguous (n, k) out, each row written as one item of k * 8
+    bytes: numpy's fancy assignment of rows went element by element, 2.2 times as long for a
+    natural femur's 5,000 loaded velocities. Reading rows back is np.take(out, rows, axis=0), 4-6
+    times faster than out[rows] there (and np.compress(mask, out, axis=0) than out[mask])."""
+    item = np.dtype((np.void, out.shape[1] * out.itemsize))
+    out.view(item).reshape(-1)[rows] = np.ascontiguousarray(values, out.dtype).view(item).reshape(-1)
 
 
 def dot_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:

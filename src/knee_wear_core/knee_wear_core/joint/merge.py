@@ -9,6 +9,7 @@ import numpy as np
 
 from ..contact.elements import ContactElements
 from ..contact.pair import FrameResult, Loaded, summaries
+from ..geometry.transforms import put_rows
 from ..wear.sliding_velocity import sliding_velocity_at
 
 
@@ -32,7 +33,7 @@ def _hardest_points(parts: list[FrameResult]) -> np.ndarray:
     points, best = np.array(parts[0].target_points_mm), parts[0].pressure_mpa
     for part in parts[1:]:
         harder = part.pressure_mpa > best   # ties stay with the earlier pair
-        points[harder] = part.target_points_mm[harder]
+        np.copyto(points, part.target_points_mm, where=harder[:, None])
         best = np.maximum(best, part.pressure_mpa)
     return points
 
@@ -48,11 +49,11 @@ def merged_velocity(parts: list[FrameResult], rates: list[np.ndarray], normals: 
         velocity = _velocity(part.loaded, rate, normals) if part.loaded is not None else \
             sliding_velocity_at(rate, points, normals[rows])
         if len(parts) == 1:
-            out[rows] = velocity
+            put_rows(out, rows, velocity)
             return out
-        out[rows] += pressure[:, None] * velocity
-    rows = np.flatnonzero(pressure_mpa > 0)
-    out[rows] /= pressure_mpa[rows, None]
+        put_rows(out, rows, np.take(out, rows, axis=0) + pressure[:, None] * velocity)
+    rows = np.flatnonzero(pressure_mpa > 0)   # row by row, not out[rows] /= ...: 2-D fancy updates are slow
+    put_rows(out, rows, np.take(out, rows, axis=0) / np.take(pressure_mpa, rows)[:, None])
     return out
 
 
@@ -68,7 +69,7 @@ def _velocity(loaded: Loaded, rate: np.ndarray, normals: np.ndarray) -> np.ndarr
     if kept is None or kept[0] != key:
         kept = (key, sliding_velocity_at(rate, loaded.hits.target_points_mm, normals[loaded.hits.rows]))
         loaded.hits.velocities = kept
-    return kept[1][loaded.of_hits]
+    return np.take(kept[1], loaded.of_hits, axis=0)
 
 
 def _loaded(part: FrameResult) -> tuple:
@@ -77,4 +78,4 @@ def _loaded(part: FrameResult) -> tuple:
     if part.loaded is not None:
         return part.loaded.rows, part.loaded.pressure_mpa, part.loaded.target_points_mm
     rows = np.flatnonzero(part.pressure_mpa > 0)
-    return rows, part.pressure_mpa[rows], part.target_points_mm[rows]
+    return rows, part.pressure_mpa[rows], np.take(part.target_points_mm, rows, axis=0)

@@ -114,7 +114,7 @@ def accumulate_entries(surface: WearSurface, entries: LoadedEntries, dense=None)
             f'surface {surface.name}: an element index outside 0..{count - 1}')
     if not lowest > 0:   # an entry at zero pressure carries no load: it neither wears nor creeps
         keep = p > 0
-        p, frame, element, velocity = p[keep], frame[keep], element[keep], velocity[keep]
+        p, frame, element, velocity = p[keep], frame[keep], element[keep], np.compress(keep, velocity, axis=0)
     check_wear_factor(surface.wear_factor, surface.name)
     durations = frame_durations_s(entries.times_s, entries.period_s)
     dt = durations[frame]

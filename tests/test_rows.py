@@ -1,0 +1,34 @@
+"""Row gathers and scatters written for speed (geometry.transforms.put_rows, np.take, np.compress)
+give numpy's fancy indexing's numbers, bit for bit."""
+import numpy as np
+import pytest
+
+from knee_wear_core.geometry.transforms import put_rows
+
+
+@pytest.mark.parametrize('columns', [1, 3, 10])
+def test_put_rows_writes_what_fancy_assignment_writes(columns):
+    rng = np.random.default_rng(columns)
+    rows = rng.choice(5_000, size=800, replace=False)
+    values = rng.normal(size=(columns, 800)).T   # not contiguous: put_rows copies it first
+    want, got = rng.normal(size=(5_000, columns)), None
+    got = want.copy()
+    want[rows] = values
+    put_rows(got, rows, values)
+    assert np.array_equal(want.view(np.uint64), got.view(np.uint64))
+
+
+def test_put_rows_casts_and_refuses_as_assignment_does():
+    out = np.zeros((4, 3))
+    put_rows(out, np.array([2]), np.array([[1, 2, 3]], np.int64))
+    assert out[2].tolist() == [1.0, 2.0, 3.0] and out[[0, 1, 3]].sum() == 0
+    with pytest.raises(IndexError):
+        put_rows(out, np.array([4]), np.ones((1, 3)))
+
+
+def test_take_and_compress_of_rows_are_fancy_indexing_s_rows():
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(3, 2_000)).T
+    rows, mask = rng.integers(0, 2_000, 300), rng.random(2_000) > 0.7
+    assert np.array_equal(np.take(a, rows, axis=0), a[rows])
+    assert np.array_equal(np.compress(mask, a, axis=0), a[mask])
