@@ -30,7 +30,7 @@ class OutputRecorder(Node):
         """topics: name -> (message class, type name 'pkg/msg/Type', latched); sizes: surface -> elements."""
         super().__init__('output_recorder', **kwargs)
         # no chunk checksums: a natural knee's run records 620 MB, in the process whose executor
-        # carries each cycle's damage on, and without them writing takes 0.82-0.84 of the CPU
+        # carries each cycle's damage on, and without them writing takes 0.70-0.84 of the CPU
         # (bench/recorder.py); the file is made again from the bag by running again
         self.writer = BagWriter(path, {'recorded_by': 'knee-sim run'}, crcs=False)
         self._lock = threading.Lock()

@@ -30,7 +30,7 @@ class BagWriter:
                  crcs: bool = True):
         """crcs: give each chunk (and the summary) its CRC-32, which readers then check; without,
         the fields hold 0, which the MCAP spec reads as not computed (rosbag2's fast-write preset
-        writes so). Without, writing 206 MB of 206 kB messages took 0.82-0.84 of the CPU time
+        writes so). Without, writing 206 MB of 206 kB messages took 0.70-0.84 of the CPU time
         (bench/recorder.py)."""
         self.path = Path(path)
         self.path.mkdir(parents=True, exist_ok=True)

@@ -122,10 +122,11 @@ def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def put_rows(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
-    """out[rows] = values for a C-contiguous (n, k) out, each row written as one item of k * 8
-    bytes: numpy's fancy assignment of rows went element by element, 2.2 times as long for a
-    natural femur's 5,000 loaded velocities. Reading rows back is np.take(out, rows, axis=0), 4-6
-    times faster than out[rows] there (and np.compress(mask, out, axis=0) than out[mask])."""
+    """out[rows] = values for a C-contiguous (n, k) out, each row written as one opaque item of
+    its k values: numpy's fancy assignment of rows goes value by value, 2.2 times as long for a
+    natural femur's 5,000 loaded velocities (one-off timeit). Rows are read back the same way by
+    np.take(out, rows, axis=0), 3-6 times faster than out[rows] there, and np.compress(mask, out,
+    axis=0), 2.5-4 times faster than out[mask]."""
     item = np.dtype((np.void, out.shape[1] * out.itemsize))
     out.view(item).reshape(-1)[rows] = np.ascontiguousarray(values, out.dtype).view(item).reshape(-1)
 
