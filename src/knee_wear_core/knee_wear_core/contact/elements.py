@@ -63,8 +63,20 @@ class ContactElements:
         return {int(code): self.compartment == code for code in np.unique(self.compartment)}
 
     def with_damage(self, wear_depth_mm: np.ndarray, creep_mm: np.ndarray) -> 'ContactElements':
-        return replace(self, wear_depth_mm=np.asarray(wear_depth_mm, float).copy(),
-                       creep_mm=np.asarray(creep_mm, float).copy())
+        """New elements of the same geometry, which keep its cached arrays (GEOMETRY_CACHES): a
+        paired joint sets every cycle's damage anew in each worker, and the (n, 10) weights
+        were made again each time."""
+        damaged = replace(self, wear_depth_mm=np.asarray(wear_depth_mm, float).copy(),
+                          creep_mm=np.asarray(creep_mm, float).copy())
+        for name in GEOMETRY_CACHES:
+            if name in self.__dict__:
+                damaged.__dict__[name] = self.__dict__[name]
+        return damaged
+
+
+GEOMETRY_CACHES = ('moment_arms', 'resultant_weights', 'compartment_masks')
+"""The cached properties of ContactElements made from the geometry alone (centres, normals,
+areas, compartments), which with_damage leaves as they are."""
 
 
 def _usable_faces(mesh: trimesh.Trimesh) -> np.ndarray:

@@ -4,6 +4,7 @@ The DM fluoroscopy convention (NOTICE of data/dm_tka) is intrinsic x-y-z, so it 
 everywhere a pose is given as three angles.
 """
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -127,8 +128,13 @@ def put_rows(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
     natural femur's 5,000 loaded velocities (one-off timeit). Rows are read back the same way by
     np.take(out, rows, axis=0), 3-6 times faster than out[rows] there, and np.compress(mask, out,
     axis=0), 2.5-4 times faster than out[mask]."""
-    item = np.dtype((np.void, out.shape[1] * out.itemsize))
+    item = _row_item(out.shape[1] * out.itemsize)
     out.view(item).reshape(-1)[rows] = np.ascontiguousarray(values, out.dtype).view(item).reshape(-1)
+
+
+@lru_cache(maxsize=16)
+def _row_item(size: int) -> np.dtype:
+    return np.dtype((np.void, size))   # made once: a dtype a call was a fifth of put_rows
 
 
 def dot_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
