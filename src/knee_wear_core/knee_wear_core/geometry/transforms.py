@@ -124,17 +124,17 @@ def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def put_rows(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
     """out[rows] = values for a C-contiguous (n, k) out, each row written as one opaque item of
-    its k values: numpy's fancy assignment of rows goes value by value, 2.2 times as long for a
-    natural femur's 5,000 loaded velocities (one-off timeit). Rows are read back the same way by
-    np.take(out, rows, axis=0), 3-6 times faster than out[rows] there, and np.compress(mask, out,
-    axis=0), 2.5-4 times faster than out[mask]."""
+    its k values: numpy's fancy assignment of rows goes value by value, 2.2 times as long for
+    5,000 rows of a (30,000, 3) array, a natural femur's size (one-off timeit). Rows are read
+    back by np.take(out, rows, axis=0), 3-6 times faster than out[rows] there, and by
+    np.compress(mask, out, axis=0), 2.5-4 times faster than out[mask]."""
     item = _row_item(out.shape[1] * out.itemsize)
     out.view(item).reshape(-1)[rows] = np.ascontiguousarray(values, out.dtype).view(item).reshape(-1)
 
 
 @lru_cache(maxsize=16)
 def _row_item(size: int) -> np.dtype:
-    return np.dtype((np.void, size))   # made once: a dtype a call was a fifth of put_rows
+    return np.dtype((np.void, size))   # made once: a new dtype a call was a fifth of put_rows' samples
 
 
 def dot_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
