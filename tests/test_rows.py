@@ -12,7 +12,7 @@ def test_put_rows_writes_what_fancy_assignment_writes(columns):
     rng = np.random.default_rng(columns)
     rows = rng.choice(5_000, size=800, replace=False)
     values = rng.normal(size=(columns, 800)).T   # not contiguous: put_rows copies it first
-    want, got = rng.normal(size=(5_000, columns)), None
+    want = rng.normal(size=(5_000, columns))
     got = want.copy()
     want[rows] = values
     put_rows(got, rows, values)

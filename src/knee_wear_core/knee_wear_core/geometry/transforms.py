@@ -126,8 +126,9 @@ def put_rows(out: np.ndarray, rows: np.ndarray, values: np.ndarray) -> None:
     """out[rows] = values for a C-contiguous (n, k) out, each row written as one opaque item of
     its k values: numpy's fancy assignment of rows goes value by value, 2.2 times as long for
     5,000 rows of a (30,000, 3) array, a natural femur's size (one-off timeit). Rows are read
-    back by np.take(out, rows, axis=0), 3-6 times faster than out[rows] there, and by
-    np.compress(mask, out, axis=0), 2.5-4 times faster than out[mask]."""
+    back by np.take(out, rows, axis=0), 3-6.5 times faster than out[rows] there, and by
+    np.compress(mask, out, axis=0), 2.5-4.3 times faster than out[mask] (5,000 rows of (30,000, 3),
+    (30,000, 10) and (90,000, 3) arrays)."""
     item = _row_item(out.shape[1] * out.itemsize)
     out.view(item).reshape(-1)[rows] = np.ascontiguousarray(values, out.dtype).view(item).reshape(-1)
 
