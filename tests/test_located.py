@@ -65,16 +65,21 @@ def test_only_the_same_pose_and_geometry_are_answered(knee):
     assert pair.locate(pose) is hits                    # the original's are untouched
 
 
-def test_the_kept_hits_hold_at_most_their_bytes(knee):
+def test_the_kept_hits_hold_at_most_their_bytes_their_velocities_included(knee):
     config, cycle = knee
     pair = build_joint(config).sides[0].pair
     one = pair.locate(np.array(cycle.poses[0], float))
-    size = sum(v.nbytes for v in vars(one).values() if isinstance(v, np.ndarray))
+    arrays = sum(v.nbytes for v in vars(one).values() if isinstance(v, np.ndarray))
+    size = arrays + len(one.rows) * 3 * 8   # and the (k, 3) float64 velocities joint.merge keeps with them
     kept = LocatedAt((), kept_bytes=int(2.5 * size))
     for k in range(4):
         kept.put(bytes([k]), one)
-    assert len(kept) == 2 and kept.bytes <= 2.5 * size
+    assert len(kept) == 2 and kept.bytes == 2 * size <= 2.5 * size
     assert bytes([0]) not in kept and bytes([3]) in kept   # the least recently used went first
+    one.velocities = (b'rate', np.zeros((len(one.rows), 3)))   # what joint.merge attaches
+    held = sum(sum(v.nbytes for v in vars(h).values() if isinstance(v, np.ndarray)) + h.velocities[1].nbytes
+               for h in kept._hits.values())
+    assert held == kept.bytes <= kept.kept_bytes
 
 
 def test_a_worker_takes_the_segments_it_has_found_before_to_locate_first():

@@ -5,6 +5,7 @@ insert; these write the same bytes (tests compare them with rclpy's serialize_me
 published raw. Little-endian plain CDR: a 4-byte encapsulation header, then each primitive
 aligned to its size relative to the end of the header.
 """
+import functools
 import struct
 
 import numpy as np
@@ -155,20 +156,35 @@ def _cloud_fields(offset: int, point: np.dtype) -> bytes:
 
 
 def diagnostic_array_cdr(frame_id: str, t_ns: int, statuses) -> bytes:
-    """diagnostic_msgs/DiagnosticArray from (level, name, message, hardware_id, [(key, value)])."""
+    """diagnostic_msgs/DiagnosticArray from (level, name, message, hardware_id, [(key, value)]).
+    The names, messages and keys recur in every summary, so each is encoded once (_encoded)."""
     out = _Writer()
     out.header(frame_id, t_ns)
     out.u32(len(statuses))
+    body = out.body
     for level, name, message, hardware_id, values in statuses:
-        out.u8(level)
-        out.string(name)
-        out.string(message)
-        out.string(hardware_id)
-        out.u32(len(values))
+        body.append(int(level))
+        for text in (name, message, hardware_id):
+            body += _TO_4[len(body) & 3]
+            body += _encoded(text)
+        body += _TO_4[len(body) & 3]
+        body += _U32(len(values))
         for key, value in values:
-            out.string(key)
-            out.string(value)
+            body += _TO_4[len(body) & 3]
+            body += _encoded(key)
+            data = value.encode()
+            body += _TO_4[len(body) & 3]
+            body += _U32(len(data) + 1)
+            body += data
+            body.append(0)
     return out.bytes()
+
+
+@functools.lru_cache(maxsize=1024)
+def _encoded(text: str) -> bytes:
+    """A CDR string after its alignment: length (with the NUL), UTF-8 bytes, NUL."""
+    data = text.encode()
+    return _U32(len(data) + 1) + data + b'\x00'
 
 
 def wrench_cdr(frame_id: str, t_ns: int, force, torque) -> bytes:

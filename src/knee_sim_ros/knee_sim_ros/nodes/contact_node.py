@@ -388,15 +388,18 @@ def summary_statuses(name: str, result, frame: int) -> list:
     compartment: force (N), moment (N m), area (m^2), peak and mean (Pa), COP (m)."""
     statuses = []
     for group, s in {'total': result.summary, **result.compartments}.items():
-        values = {'frame': frame, 'total_force_n': s.total_force_n, 'contact_area_m2': s.contact_area_mm2 * 1e-6,
-                  'peak_pressure_pa': s.peak_pressure_mpa * MPA, 'mean_pressure_pa': s.mean_pressure_mpa * MPA,
-                  'elements_in_contact': s.elements_in_contact}
-        values.update({f'force_{a}_n': float(v) for a, v in zip('xyz', s.force_n)})
-        values.update({f'moment_{a}_nm': float(v) * MM for a, v in zip('xyz', s.moment_nmm)})
-        values.update({f'cop_{a}_m': float(v) * MM for a, v in zip('xyz', s.cop_mm)})
+        values = [frame, s.total_force_n, s.contact_area_mm2 * 1e-6, s.peak_pressure_mpa * MPA,
+                  s.mean_pressure_mpa * MPA, s.elements_in_contact, *np.asarray(s.force_n, float).tolist(),
+                  *(np.asarray(s.moment_nmm, float) * MM).tolist(), *(np.asarray(s.cop_mm, float) * MM).tolist()]
         statuses.append((OK, f'{name}/{group}', 'contact' if s.total_force_n > 0 else 'no contact', name,
-                         [(key, repr(float(value))) for key, value in values.items()]))
+                         list(zip(SUMMARY_KEYS, map(repr, map(float, values))))))
     return statuses
+
+
+SUMMARY_KEYS = ('frame', 'total_force_n', 'contact_area_m2', 'peak_pressure_pa', 'mean_pressure_pa',
+                'elements_in_contact', *(f'{quantity}_{a}_{unit}' for quantity, unit in
+                                         (('force', 'n'), ('moment', 'nm'), ('cop', 'm')) for a in 'xyz'))
+"""The keys of each summary status, in order (a 100-frame cycle of three surfaces writes 7,500)."""
 
 
 def main(args=None):

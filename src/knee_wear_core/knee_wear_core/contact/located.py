@@ -14,7 +14,8 @@ from collections import OrderedDict
 import numpy as np
 
 KEPT_BYTES = 256 * 2 ** 20
-"""Per pair: each side of the natural knee keeps 16-20 MB for its 101 frames (one process, every frame kept)."""
+"""Per pair: each side of the natural knee keeps 21-25 MB for its 101 frames, their velocities
+included (one process, every frame kept)."""
 
 
 def pose_key(pose) -> bytes:
@@ -55,4 +56,8 @@ class LocatedAt:
 
 
 def _size(hits) -> int:
-    return sum(value.nbytes for value in vars(hits).values() if isinstance(value, np.ndarray))
+    """The bytes of the hits' arrays and of the sliding velocities joint.merge keeps with them
+    later (Hits.velocities: a (k, 3) float64 row a hit, the size of the opposing points), so that
+    the kept hits stay within their bytes once their velocities are in."""
+    arrays = sum(value.nbytes for value in vars(hits).values() if isinstance(value, np.ndarray))
+    return arrays + hits.target_points_mm.nbytes
