@@ -399,7 +399,8 @@ def summary_statuses(name: str, result, frame: int) -> list:
 SUMMARY_KEYS = ('frame', 'total_force_n', 'contact_area_m2', 'peak_pressure_pa', 'mean_pressure_pa',
                 'elements_in_contact', *(f'{quantity}_{a}_{unit}' for quantity, unit in
                                          (('force', 'n'), ('moment', 'nm'), ('cop', 'm')) for a in 'xyz'))
-"""The keys of each summary status, in order (a 100-frame cycle of three surfaces writes 7,500)."""
+"""The keys of each summary status, in order: a natural-knee cycle writes 7,575 (101 frames, five
+statuses a frame: the tibia's total and two compartments, the femur's and the patella's totals)."""
 
 
 def main(args=None):
