@@ -177,6 +177,29 @@ def test_a_cycle_begun_and_never_finished_leaves_no_file():
     assert set(leftover_files()) == before
 
 
+def test_a_new_pool_removes_the_cycle_files_no_live_run_holds(tmp_path):
+    """A parent killed outright leaves its cycle files on tmpfs (tests/test_faults.py kills one):
+    a file is removed when the pid in its name runs nothing and nobody holds its lock; a live
+    run's files, and a locked file under a dead pid (a run in another pid namespace), stay."""
+    import fcntl
+    dead = subprocess.run([sys.executable, '-c', 'import os; print(os.getpid())'], capture_output=True,
+                          text=True).stdout.strip()   # a pid that has ended
+    stale, held_elsewhere, mine = (tmp_path / f'{slab.PREFIX}{dead}-a', tmp_path / f'{slab.PREFIX}{dead}-b',
+                                   tmp_path / f'{slab.PREFIX}{os.getpid()}-c')
+    for path in (stale, held_elsewhere, mine, tmp_path / 'other-file'):
+        path.write_bytes(b'x')
+    with open(held_elsewhere, 'rb') as holder:
+        fcntl.flock(holder.fileno(), fcntl.LOCK_SH)
+        assert slab.remove_stale(str(tmp_path)) == [str(stale)]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(p.name for p in (held_elsewhere, mine)) + ['other-file']
+    made = slab.create(2, {'s': 5})
+    try:
+        assert made[0].path not in slab.remove_stale() and Path(made[0].path).exists()   # this run's own
+    finally:
+        slab.release(made[0])
+    assert not Path(made[0].path).exists() and made[0].token not in slab._open
+
+
 def test_a_worker_s_error_is_raised_by_finish_and_the_pool_serves_on():
     """A cycle the solve refuses (the femur a metre away: no element faces it) raises the workers'
     InputError where the cycle is finished, with its message; the next cycle is solved."""

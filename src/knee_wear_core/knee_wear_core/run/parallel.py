@@ -67,6 +67,8 @@ class ContactPool:
         """recipe: the config of the joint to build in every worker as it starts; without it the
         workers import and wait for warm(), so a pool can start before its config is known."""
         require(workers >= 1, f'a contact pool needs at least one worker, got {workers}')
+        from . import slab
+        slab.remove_stale()   # the cycle files of a run killed outright before
         self.workers = workers
         context = multiprocessing.get_context(start_method())
         self._warmed = False

@@ -18,6 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+try:
+    import fcntl
+except ImportError:   # not POSIX: no locks, and stale files are left
+    fcntl = None
+
 PER_ELEMENT = {'pressure_mpa': ('<f8', ()), 'interpenetration_mm': ('<f8', ()),
                'target_face': ('<i8', ()), 'target_points_mm': ('<f8', (3,))}
 """The FrameResult fields with one row per element, their dtype and trailing shape."""
@@ -26,6 +31,12 @@ DAMAGE = ('wear_depth_mm', 'creep_mm')
 in the file, the workers need not unpickle it once per segment."""
 
 _TMPFS = '/dev/shm'
+PREFIX = 'knee-sim-cycle-'
+"""A cycle file's name: PREFIX, the pid of the process that made it, '-', a random part."""
+
+
+def _directory() -> str:
+    return _TMPFS if os.path.isdir(_TMPFS) else tempfile.gettempdir()
 
 
 @dataclass(frozen=True)
@@ -92,11 +103,13 @@ def read_damage(spec: SlabSpec) -> dict[str, tuple]:
 def create(frames: int, elements: dict[str, int], fields: dict | None = None) -> tuple[SlabSpec, mmap.mmap] | None:
     """A zeroed file for one cycle, mapped here; None when there is no room for it (the caller
     then lets the results travel pickled). The space is reserved now, so a full tmpfs is a
-    refusal here rather than a SIGBUS in a worker mid-write."""
-    directory = _TMPFS if os.path.isdir(_TMPFS) else None
-    fd, path = tempfile.mkstemp(prefix=f'knee-sim-cycle-{os.getpid()}-', dir=directory)
+    refusal here rather than a SIGBUS in a worker mid-write. The file stays open here, locked
+    shared, until release: remove_stale tells a live run's file by that lock."""
+    fd, path = tempfile.mkstemp(prefix=f'{PREFIX}{os.getpid()}-', dir=_directory())
     spec = layout(path, frames, elements, fields)
     try:
+        if fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_SH)
         if hasattr(os, 'posix_fallocate'):
             os.posix_fallocate(fd, 0, spec.size)
         else:
@@ -104,10 +117,62 @@ def create(frames: int, elements: dict[str, int], fields: dict | None = None) ->
         # mapped in full now (the pool makes the file ahead, while the workers solve), so reading
         # the cycle back, on which the next cycle waits, takes no page faults
         populate = getattr(mmap, 'MAP_POPULATE', 0)
-        return spec, mmap.mmap(fd, spec.size, flags=mmap.MAP_SHARED | populate)
+        mapping = mmap.mmap(fd, spec.size, flags=mmap.MAP_SHARED | populate)
     except OSError:
         os.unlink(path)
+        os.close(fd)
         return None
+    _open[spec.token] = fd
+    return spec, mapping
+
+
+_open = {}
+"""This process's cycle files by SlabSpec.token: their descriptors, open (and locked) until release."""
+
+
+def remove_stale(directory: str | None = None) -> list[str]:
+    """Unlink the cycle files that no live run holds; returns their paths. A parent killed
+    outright (SIGKILL, the kernel's out-of-memory killer) unlinks none of its own, and on tmpfs
+    each holds its size of memory until the machine restarts: 152 MB a natural knee's, two or
+    three at a time. A pool removes them as it starts (ContactPool). A file is stale when the
+    pid in its name runs no process and nobody holds its lock: a run in another pid namespace
+    sharing /dev/shm (a container) still holds the lock on its own."""
+    if fcntl is None:
+        return []
+    directory = directory or _directory()
+    try:
+        names = os.listdir(directory)
+    except OSError:
+        return []
+    removed = []
+    for name in names:
+        pid = name[len(PREFIX):].split('-', 1)[0] if name.startswith(PREFIX) else ''
+        if pid.isdigit() and int(pid) > 0 and not _alive(int(pid)) and _unlink_unlocked(os.path.join(directory, name)):
+            removed.append(os.path.join(directory, name))
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:   # another user's
+        return True
+    return True
+
+
+def _unlink_unlocked(path: str) -> bool:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:   # gone already, or not ours to open
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.unlink(path)
+        return True
+    except OSError:   # held by a live run, or not ours to remove
+        return False
     finally:
         os.close(fd)
 
@@ -216,3 +281,6 @@ def release(spec: SlabSpec) -> None:
         os.unlink(spec.path)
     except FileNotFoundError:
         pass
+    fd = _open.pop(spec.token, None)
+    if fd is not None:
+        os.close(fd)
