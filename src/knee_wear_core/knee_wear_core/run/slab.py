@@ -133,8 +133,8 @@ _open = {}
 def remove_stale(directory: str | None = None) -> list[str]:
     """Unlink the cycle files that no live run holds; returns their paths. A parent killed
     outright (SIGKILL, the kernel's out-of-memory killer) unlinks none of its own, and on tmpfs
-    each holds its size of memory until the machine restarts: 152 MB a natural knee's, two or
-    three at a time. A pool removes them as it starts (ContactPool). A file is stale when the
+    each holds its size of memory until the machine restarts: 152 MB a natural knee's, several
+    at a time. A pool removes them as it starts (ContactPool). A file is stale when the
     pid in its name runs no process and nobody holds its lock: a run in another pid namespace
     sharing /dev/shm (a container) still holds the lock on its own."""
     if fcntl is None:
