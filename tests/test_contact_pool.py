@@ -6,7 +6,6 @@ depend on the number of workers, so neither may the numbers.
 import os
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -140,7 +139,7 @@ def test_a_natural_knee_cycle_on_the_pool_equals_in_process_bit_for_bit():
 
 
 def leftover_files():
-    return list(Path(slab._TMPFS if Path(slab._TMPFS).is_dir() else tempfile.gettempdir()).glob(f'knee-sim-cycle-{os.getpid()}-*'))
+    return list(Path(slab._directory()).glob(f'{slab.PREFIX}{os.getpid()}-*'))
 
 
 def test_without_room_for_the_shared_file_the_results_travel_pickled_and_agree(monkeypatch):

@@ -163,7 +163,9 @@ def test_the_parent_killed_outright_takes_its_children_with_it(tmp_path):
     command.finish()
     assert command.group_is_empty(timeout=10), 'children outlived a SIGKILLed parent'
     from knee_wear_core.run import slab
-    slab.remove_stale()   # as the next pool does: the killed run's cycle files go
+    left = list(Path(slab._directory()).glob(f'{slab.PREFIX}{command.process.pid}-*'))
+    assert left, 'the killed run had cycle files to leave'
+    assert set(map(str, left)) <= set(slab.remove_stale())   # as the next pool does: they go
     assert not list(Path(slab._directory()).glob(f'{slab.PREFIX}{command.process.pid}-*'))
 
 

@@ -105,6 +105,12 @@ class _Writer:
         body += data
         body.append(0)
 
+    def known(self, text: str) -> None:
+        """string() of a text that recurs (a summary's names and keys): encoded once, _encoded."""
+        body = self.body
+        body += _TO_4[len(body) & 3]
+        body += _encoded(text)
+
     def header(self, frame_id: str, t_ns: int) -> None:
         sec, nanosec = divmod(int(t_ns), 1_000_000_000)
         self.body += int(sec).to_bytes(4, 'little', signed=True) + int(nanosec).to_bytes(4, 'little')
@@ -157,26 +163,19 @@ def _cloud_fields(offset: int, point: np.dtype) -> bytes:
 
 def diagnostic_array_cdr(frame_id: str, t_ns: int, statuses) -> bytes:
     """diagnostic_msgs/DiagnosticArray from (level, name, message, hardware_id, [(key, value)]).
-    The names, messages and keys recur in every summary, so each is encoded once (_encoded)."""
+    The names, messages and keys recur in every summary, so each is encoded once (_Writer.known)."""
     out = _Writer()
     out.header(frame_id, t_ns)
     out.u32(len(statuses))
-    body = out.body
     for level, name, message, hardware_id, values in statuses:
-        body.append(int(level))
-        for text in (name, message, hardware_id):
-            body += _TO_4[len(body) & 3]
-            body += _encoded(text)
-        body += _TO_4[len(body) & 3]
-        body += _U32(len(values))
+        out.u8(level)
+        out.known(name)
+        out.known(message)
+        out.known(hardware_id)
+        out.u32(len(values))
         for key, value in values:
-            body += _TO_4[len(body) & 3]
-            body += _encoded(key)
-            data = value.encode()
-            body += _TO_4[len(body) & 3]
-            body += _U32(len(data) + 1)
-            body += data
-            body.append(0)
+            out.known(key)
+            out.string(value)
     return out.bytes()
 
 
