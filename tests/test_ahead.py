@@ -1,9 +1,15 @@
 """A kinematic cycle's contact found ahead of its damage (knee_wear_core.run.ahead): the same
 numbers as solving it in one go, bit for bit, however much of it was found ahead; and the order
 in which the pool's workers claim segments, so little is found twice."""
+import concurrent.futures
+import multiprocessing
+import os
+import signal
+import time
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from knee_wear_core.bagio import open_bag
 from knee_wear_core.run import pipeline
@@ -71,3 +77,30 @@ def test_what_a_worker_located_serves_only_the_cycle_it_was_located_for():
     frames, mine, others = located.take(7, parts, claims, worker=0)
     assert frames == {0: ['a'], 25: ['b', 'c']} and mine == [2, 0] and others == [1]   # the most found first
     assert located.take(7, parts, claims, worker=0) == ({}, [], [])   # taken once
+
+
+def _hold_and_wait(claims, held) -> None:
+    with claims._held():
+        held.set()
+        time.sleep(60)
+
+
+@pytest.mark.parametrize('method', ['fork', 'spawn'])
+def test_a_worker_killed_while_it_claims_leaves_the_claims_free(method):
+    """The lock a worker holds as it claims goes with it, however it dies: under a lock that
+    outlived its holder, a worker killed mid-claim left the other and its replacement waiting."""
+    claims = Claims(2)
+    claims.reset(4)
+    context = multiprocessing.get_context(method)
+    held = context.Event()
+    holder = context.Process(target=_hold_and_wait, args=(claims, held), daemon=True)
+    holder.start()
+    assert held.wait(30)
+    waiter = concurrent.futures.ThreadPoolExecutor(1).submit(claims.claim, 4, (), (), 1)
+    with pytest.raises(concurrent.futures.TimeoutError):
+        waiter.result(timeout=0.5)   # the holder excludes this process: its own description
+    os.kill(holder.pid, signal.SIGKILL)
+    holder.join(10)
+    assert waiter.result(timeout=10) == 1
+    claims.close()
+    assert not os.path.exists(claims.path)

@@ -171,7 +171,8 @@ def test_a_cycle_begun_and_never_finished_leaves_no_file():
     cycle = first_cycle(config, open_bag(f'{BAGS}/dm_simulator_gait'))
     pool = ContactPool(1, joint.recipe)
     pool.submit_cycle(joint, cycle)  # never finished: the command was stopped
-    assert len(set(leftover_files()) - before) == 2  # its file and the next cycle's, made ahead
+    made = set(leftover_files()) - before
+    assert len(made) == 3 and sum('-claims-' in p.name for p in made) == 1  # its file, the next cycle's, the claims
     pool.close()
     assert set(leftover_files()) == before
 

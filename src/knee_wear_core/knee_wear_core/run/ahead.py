@@ -11,34 +11,88 @@ so little is found twice. A worker keeps what it found by pose (contact.located)
 looped cycle comes round again each worker first takes the segments it has found before, which
 it finds again at once. The numbers are those of solving the cycle in one go, bit for bit.
 """
-import multiprocessing
+import os
+import weakref
+from contextlib import contextmanager
 
 MOST_SEGMENTS = 64
 """The most segments a cycle is handed out in (joint.model.SEGMENTS are fewer)."""
 
+try:
+    import fcntl
+except ImportError:   # not POSIX, where the workers are not run (ROS 2's Linux builds are)
+    fcntl = None
+
 
 class Claims:
     """Shared flags of the segments handed out (claimed or not), of those taken to locate, and who
-    located each; made spawn-ready, since a replacement worker may be spawned."""
+    located each, in a small file every process maps.
+
+    A worker changes them under an exclusive flock of the file, which the kernel lets go when
+    the process dies, whatever killed it. (Under a multiprocessing lock, a worker killed while
+    it held the lock left it held for good: the other worker and the replacement waited on it,
+    and the run stopped for want of progress.) Each process takes the lock through a file
+    description of its own: one inherited across a fork is the parent's, and a flock does not
+    exclude the holders of one description. The file is named as the cycle files are
+    (run.slab.PREFIX and this pid), so a run killed outright leaves it for the next to remove."""
 
     def __init__(self, workers: int = 1):
+        from . import slab
         self.workers = workers
-        context = multiprocessing.get_context('spawn')
-        self.claimed = context.Array('b', MOST_SEGMENTS)
-        self.located_by = context.Array('b', MOST_SEGMENTS, lock=False)   # worker index + 1, 0: nobody
-        self.locating = context.Array('b', MOST_SEGMENTS)
+        fd, self.path = slab.named('claims-')
+        os.ftruncate(fd, 3 * MOST_SEGMENTS)
+        os.close(fd)
+        self._pid = None
+        self._attach()
+        weakref.finalize(self, _remove, self.path, os.getpid())
+
+    def __getstate__(self) -> dict:   # a spawned worker opens the file itself
+        return {'workers': self.workers, 'path': self.path}
+
+    def __setstate__(self, state: dict) -> None:
+        self.workers, self.path, self._pid = state['workers'], state['path'], None
+        self._attach()
+
+    def _attach(self) -> None:
+        """This process's own description and mapping of the file (again after a fork)."""
+        import mmap
+        if self._pid == os.getpid():
+            return
+        if self._pid is not None:   # forked: the parent's description, which holds the parent's lock
+            os.close(self._fd)
+        self._fd = os.open(self.path, os.O_RDWR)
+        self._map = mmap.mmap(self._fd, 3 * MOST_SEGMENTS)
+        view = memoryview(self._map)
+        self.claimed, self.located_by, self.locating = (view[i * MOST_SEGMENTS:(i + 1) * MOST_SEGMENTS]
+                                                        for i in range(3))
+        self._pid = os.getpid()
+
+    @contextmanager
+    def _held(self):
+        self._attach()
+        if fcntl is not None:
+            fcntl.flock(self._fd, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            if fcntl is not None:
+                fcntl.flock(self._fd, fcntl.LOCK_UN)
+
+    def close(self) -> None:
+        """The file's name goes (the pool, as it stops); the mappings go with their processes."""
+        _remove(self.path, os.getpid())
 
     def reset(self, count: int) -> None:
         """Before a cycle's segments go out; no worker is claiming (every one reported the last done)."""
         if count > MOST_SEGMENTS:
             raise ValueError(f'a cycle in {count} segments: at most {MOST_SEGMENTS}')
-        with self.claimed.get_lock():
+        with self._held():
             self.claimed[:count] = bytes(count)
 
     def reset_located(self, count: int) -> None:
         if count > MOST_SEGMENTS:
             raise ValueError(f'a cycle in {count} segments: at most {MOST_SEGMENTS}')
-        with self.locating.get_lock():
+        with self._held():
             self.locating[:count] = bytes(count)
             self.located_by[:count] = bytes(count)
 
@@ -52,7 +106,7 @@ class Claims:
     def claim(self, count: int, mine=(), others=(), worker: int = 0) -> int:
         """The index of the next unclaimed segment of `count` (count: none is left): the worker's
         own located ones (`mine`) first, then its share, those another worker located (`others`) last."""
-        with self.claimed.get_lock():
+        with self._held():
             for index in (*mine, *(i for i in self.share(count, worker) if i not in mine and i not in others), *others):
                 if not self.claimed[index]:
                     self.claimed[index] = 1
@@ -62,13 +116,21 @@ class Claims:
     def claim_to_locate(self, count: int, worker: int, known=()) -> int:
         """The next segment of `count` nobody took to locate (count: none is left), those this
         worker has found before (`known`) first."""
-        with self.locating.get_lock():
+        with self._held():
             for index in (*known, *self.share(count, worker)):
                 if not self.locating[index]:
                     self.locating[index] = 1
                     self.located_by[index] = worker + 1
                     return index
         return count
+
+
+def _remove(path: str, owner: int) -> None:
+    if os.getpid() == owner:   # never from a forked worker's copy of the object
+        try:
+            os.unlink(path)
+        except FileNotFoundError:
+            pass
 
 
 class Located:

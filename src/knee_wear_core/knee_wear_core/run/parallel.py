@@ -77,8 +77,7 @@ class ContactPool:
         self._files, self._made = None, {}   # slab.CycleFiles: the files back from their cycles; files made per layout
         self._reserving = None   # the thread making the first cycle's file (reserve)
         self._pending = {}       # connection -> True until its worker has claimed past the cycle's last segment
-        # the segments of the cycle in flight claimed so far; made spawn-ready, since a replacement
-        # worker is spawned if this process has threads by then (a fork context's lock cannot be sent)
+        # the segments of the cycle in flight claimed so far, in a file a spawned replacement opens too
         from .ahead import Claims
         self._claims = Claims(workers)
         self._located, self._token = None, 0   # (cycle, token) handed out to locate ahead (locate)
@@ -319,19 +318,7 @@ class ContactPool:
             connection.close()
         self._pending.clear()
         self._painters.shutdown()
-        for shared in (self._claims.claimed, self._claims.locating):
-            _unlink_counter(shared)
-
-
-def _unlink_counter(claims) -> None:
-    """The counter's named semaphore, removed now by its own finalizer (which then never runs
-    again): the commands end by os._exit, which runs no finalizer, and multiprocessing's
-    resource tracker would warn of the semaphore as leaked."""
-    from multiprocessing import util
-    name = getattr(getattr(claims.get_lock(), '_semlock', None), 'name', None)
-    for finalizer in list(getattr(util, '_finalizer_registry', {}).values()):
-        if name is not None and getattr(finalizer, '_args', None) == (name,):
-            finalizer()
+        self._claims.close()
 
 
 def _send(connection, message) -> None:

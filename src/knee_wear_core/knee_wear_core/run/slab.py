@@ -32,11 +32,17 @@ in the file, the workers need not unpickle it once per segment."""
 
 _TMPFS = '/dev/shm'
 PREFIX = 'knee-sim-cycle-'
-"""A cycle file's name: PREFIX, the pid of the process that made it, '-', a random part."""
+"""A cycle file's name: PREFIX, the pid of the process that made it, '-', a random part (the
+pool's claims file, run.ahead.Claims, has 'claims-' before it)."""
 
 
 def _directory() -> str:
     return _TMPFS if os.path.isdir(_TMPFS) else tempfile.gettempdir()
+
+
+def named(kind: str = '') -> tuple[int, str]:
+    """A new empty file, open, named as remove_stale reads names: PREFIX, this pid, kind, a random part."""
+    return tempfile.mkstemp(prefix=f'{PREFIX}{os.getpid()}-{kind}', dir=_directory())
 
 
 @dataclass(frozen=True)
@@ -105,7 +111,7 @@ def create(frames: int, elements: dict[str, int], fields: dict | None = None) ->
     then lets the results travel pickled). The space is reserved now, so a full tmpfs is a
     refusal here rather than a SIGBUS in a worker mid-write. The file stays open here, locked
     shared, until release: remove_stale tells a live run's file by that lock."""
-    fd, path = tempfile.mkstemp(prefix=f'{PREFIX}{os.getpid()}-', dir=_directory())
+    fd, path = named()
     spec = layout(path, frames, elements, fields)
     try:
         if fcntl is not None:
@@ -136,7 +142,9 @@ def remove_stale(directory: str | None = None) -> list[str]:
     each holds its size of memory until the machine restarts: 152 MB a natural knee's, several
     at a time. A pool removes them as it starts (ContactPool). A file is stale when the
     pid in its name runs no process and nobody holds its lock: a run in another pid namespace
-    sharing /dev/shm (a container) still holds the lock on its own."""
+    sharing /dev/shm (a container) still holds the lock on its own. The pool's claims file
+    (run.ahead.Claims) is locked only while a worker claims, so another namespace's would lose
+    its name, which only a replacement worker opens."""
     if fcntl is None:
         return []
     directory = directory or _directory()
