@@ -169,6 +169,29 @@ def test_the_parent_killed_outright_takes_its_children_with_it(tmp_path):
     assert not list(Path(slab._directory()).glob(f'{slab.PREFIX}{command.process.pid}-*'))
 
 
+def test_a_layer_worn_through_stops_both_commands_at_that_step_keeping_the_steps_before(tmp_path):
+    """So many cycles that the insert wears through at step 5 of 6: a result (where and when it
+    wears through), not bad input. run and simulate keep the four steps done, marked incomplete with
+    the same reason and figures, exit 1, and do not offer a resume that would stop there again."""
+    stopped = {}
+    for kind in ('simulate', 'run'):
+        command = Command(kind, *SMALL, '--cycles', '1e10', '--out', str(tmp_path / kind))
+        assert command.finish() == 1, command.err[-3000:]
+        assert 'Traceback' not in command.err, command.err[-3000:]
+        assert command.group_is_empty()
+        line = command.err.strip().splitlines()[-1]
+        assert 'a resumed run would stop at this step again' in line and '--resume' not in line, line
+        stopped[kind] = json.loads((tmp_path / kind / 'summary.json').read_text())
+        assert (tmp_path / kind / 'state' / 'wear_state.npz').is_file()
+        assert not list((tmp_path / kind).glob('*.png')) and not list((tmp_path / kind).glob('worn_*.stl'))
+    assert stopped['run']['complete'] is False and stopped['run']['steps_done'] == 4
+    assert stopped['run']['stopped'].startswith('step 5 not taken: surface tibial_insert: element ')
+    assert 'worn through its layer at step 5' in stopped['run']['stopped']
+    assert stopped['simulate']['stopped'] == stopped['run']['stopped']
+    run, simulate = ({k: v for k, v in stopped[kind].items() if k != 'frames'} for kind in ('run', 'simulate'))
+    assert differences(run, simulate) <= 1e-9   # frames: run counts step 5's, solved and recorded, too
+
+
 def refused(command: Command, *names) -> str:
     assert command.finish(timeout=120) == 2, command.err[-3000:]
     assert 'Traceback' not in command.err, command.err[-3000:]

@@ -3,7 +3,8 @@
 SIGINT, SIGTERM and SIGHUP are requests to stop: the command keeps what is finished (the
 recording finalised, the wear state of the last step, summary.json marked "complete": false),
 says so in one line with the command that continues, and exits 128 + the signal's number.
-A run that stops for any other reason (a worker lost for good, a graph that made no progress)
+A run that stops for any other reason (a worker lost for good, a graph that made no progress, a
+layer worn through: the steps before it are the result, and resuming would meet it again)
 exits 1 the same way. Only a run with every step done exits 0 with "complete": true.
 """
 import json
@@ -79,8 +80,10 @@ def exit_code(signum: int | None, complete: bool) -> int:
     return 0 if complete else FAILED
 
 
-def report(command: str, out: Path, summary: dict, why: str | None, signum: int | None, kept: list) -> int:
-    """The line that says how the run ended (stderr, unless complete), and the exit code."""
+def report(command: str, out: Path, summary: dict, why: str | None, signum: int | None, kept: list,
+           resumable: bool = True) -> int:
+    """The line that says how the run ended (stderr, unless complete), and the exit code.
+    resumable: False where a resumed run would stop at the same step again (a step refused)."""
     complete = summary['complete']
     if complete and signum is None:
         return 0
@@ -89,9 +92,10 @@ def report(command: str, out: Path, summary: dict, why: str | None, signum: int 
     if complete:
         print(f'knee-sim {command}: {cause} after its last step; every output was written', file=sys.stderr)
     else:
+        then = f'continue with: knee-sim {command} --resume {shlex.quote(str(out))}' if resumable else \
+            'a resumed run would stop at this step again'
         print(f'knee-sim {command}: {cause} after {done}; kept {", ".join(str(p) for p in kept)} '
-              f'("complete": false); continue with: knee-sim {command} --resume {shlex.quote(str(out))}',
-              file=sys.stderr)
+              f'("complete": false); {then}', file=sys.stderr)
     return exit_code(signum, complete)
 
 

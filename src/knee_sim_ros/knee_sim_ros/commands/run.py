@@ -93,7 +93,8 @@ def _run(args, stops) -> int:
         summary['wall_time_s'] = time.perf_counter() - start
         recording = job.out / 'outputs.mcap'
         if not summary['complete']:
-            return outcome.report('run', job.out, summary, why, stops.signum, outcome.keep(job.out, summary, recording))
+            return outcome.report('run', job.out, summary, why, stops.signum, outcome.keep(job.out, summary, recording),
+                                  resumable=graph.wear.failure is None)   # a step refused is refused again
         written = write_outputs(job.out, graph.wear.joint, graph.wear.state, summary, graph.curves, pool, drawing)
         if args.vtp:  # the final state (simulate --vtp writes every step; the two agree)
             from knee_wear_core.run.vtp_maps import write_step

@@ -46,6 +46,7 @@ def _simulate(args, stops) -> int:
     from knee_wear_core.experiments import studies  # noqa: F401
     from knee_wear_core.run.report import start_triangulations, write_outputs
     from knee_wear_core.run.vtp_maps import write_step
+    from knee_wear_core.joint.simulation import WornThrough, step_refused
 
     from . import outcome
     from .outcome import Interrupted
@@ -66,7 +67,7 @@ def _simulate(args, stops) -> int:
         folder = checkpoint.state_path(job.out).parent
         if begun is not None:   # where the cycle before began its segments
             job.joint.last_free_dofs = checkpoint.load_free_dofs(folder, begun.step - 1)
-        why = None
+        why, resumable = None, True
         try:
             for state, contact in pipeline.simulate_steps(job.bag, job.config, job.joint, pool, steps.state):
                 stops.raising = False  # the step is done: it is kept whole
@@ -83,13 +84,16 @@ def _simulate(args, stops) -> int:
             pass
         except outcome.LOST as error:
             why = str(error)
+        except WornThrough as error:
+            why, resumable = step_refused(steps.state.step + 1, error), False
         finally:
             stops.raising = False
             progress.close()
         summary = outcome.mark(pipeline.summary(job.config, job.joint, steps.state, steps.frames), why)
         summary['wall_time_s'] = time.perf_counter() - start
         if not summary['complete']:
-            return outcome.report('simulate', job.out, summary, why, stops.signum, outcome.keep(job.out, summary))
+            return outcome.report('simulate', job.out, summary, why, stops.signum, outcome.keep(job.out, summary),
+                                  resumable)
         curves = steps.cycle_summaries[-1] if steps.cycle_summaries else None
         written = write_outputs(job.out, job.joint, steps.state, summary, curves, pool, triangulations=triangulations)
         from knee_wear_core.studies.execute import PARAMETERS, parameters_json

@@ -23,7 +23,7 @@ from visualization_msgs.msg import Marker
 from knee_wear_core.bagio import clouds
 from knee_wear_core.run import checkpoint, pipeline
 from knee_wear_core.errors import InputError
-from knee_wear_core.joint.simulation import WearState
+from knee_wear_core.joint.simulation import WearState, step_refused
 
 from .contact_node import OUTPUT_QOS
 from ..messages.conversions import checked_fields
@@ -176,7 +176,7 @@ class WearNode(Node):
         try:
             self._step()
         except InputError as error:
-            self.failure = f'step {self.state.step + 1} not taken: {error}'
+            self.failure = step_refused(self.state.step + 1, error)
             self.get_logger().error(self.failure)
 
     def _step(self) -> None:

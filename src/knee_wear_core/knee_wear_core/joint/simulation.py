@@ -237,6 +237,16 @@ def initial_state(joint: Joint) -> WearState:
                       for s in joint.surfaces})
 
 
+class WornThrough(InputError):
+    """A layer's damage reached its thickness: the step is refused, and the steps before it are a
+    result (the layer wears through there). A resumed run of the same settings meets it again."""
+
+
+def step_refused(step: int, error: Exception) -> str:
+    """Why a run stopped at a step it could not take (summary.json's "stopped"; run and simulate alike)."""
+    return f'step {step} not taken: {error}'
+
+
 def apply_step(state: WearState, damage: CycleDamage, cycles: float) -> WearState:
     """Extrapolate one cycle's damage over `cycles` cycles (seed 000 Eq. 2); returns a new state."""
     require(np.isfinite(cycles) and cycles > 0, f'cycles per step must be finite and > 0, got {cycles}')
@@ -259,7 +269,7 @@ def _advance(name: str, s: SurfaceState, d: SurfaceCycleDamage, cycles: float, s
     through = np.flatnonzero(new.damage_mm >= new.thickness_mm)
     if len(through):
         i = int(through[0])
-        raise InputError(f'surface {name}: element {i} is worn through its layer at step {step} '
+        raise WornThrough(f'surface {name}: element {i} is worn through its layer at step {step} '
                          f'(damage {new.damage_mm[i]:.4g} mm >= thickness {new.thickness_mm[i]:.4g} mm, '
                          f'{len(through)} elements); use fewer cycles or a smaller wear factor')
     return new

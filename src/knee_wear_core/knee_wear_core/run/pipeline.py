@@ -413,17 +413,12 @@ class Outcome:
         self.cycle_summaries.append(cycle_summary(contact))
 
 
-def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None,
-                 on_step=None) -> Outcome:
-    """The replay on the engines alone: the bag's cycles, looped until the steps are done.
-
-    on_step(state, cycle summary): called after each step (e.g. run.vtp_maps.write_step)."""
+def simulate_bag(bag, config: PipelineConfig, joint: Joint | None = None, progress=None, pool=None) -> Outcome:
+    """The replay on the engines alone: the bag's cycles, looped until the steps are done."""
     joint = joint or build_joint(config)
     outcome = Outcome(initial_state(joint), 0)
     for state, contact in simulate_steps(bag, config, joint, pool):
         outcome.add(state, contact, config)
-        if on_step:
-            on_step(state, outcome.cycle_summaries[-1])
         if progress:
             progress(state.step, config.step_count)
     return outcome
