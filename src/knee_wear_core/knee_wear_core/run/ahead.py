@@ -11,17 +11,14 @@ so little is found twice. A worker keeps what it found by pose (contact.located)
 looped cycle comes round again each worker first takes the segments it has found before, which
 it finds again at once. The numbers are those of solving the cycle in one go, bit for bit.
 """
+import mmap
 import os
 import weakref
-from contextlib import contextmanager
+
+from . import slab
 
 MOST_SEGMENTS = 64
 """The most segments a cycle is handed out in (joint.model.SEGMENTS are fewer)."""
-
-try:
-    import fcntl
-except ImportError:   # not POSIX, where the workers are not run (ROS 2's Linux builds are)
-    fcntl = None
 
 
 class Claims:
@@ -37,7 +34,6 @@ class Claims:
     (run.slab.PREFIX and this pid), so a run killed outright leaves it for the next to remove."""
 
     def __init__(self, workers: int = 1):
-        from . import slab
         self.workers = workers
         fd, self.path = slab.named('claims-')
         os.ftruncate(fd, 3 * MOST_SEGMENTS)
@@ -55,7 +51,6 @@ class Claims:
 
     def _attach(self) -> None:
         """This process's own description and mapping of the file (again after a fork)."""
-        import mmap
         if self._pid == os.getpid():
             return
         if self._pid is not None:   # forked: the parent's description, which holds the parent's lock
@@ -67,16 +62,9 @@ class Claims:
                                                         for i in range(3))
         self._pid = os.getpid()
 
-    @contextmanager
     def _held(self):
         self._attach()
-        if fcntl is not None:
-            fcntl.flock(self._fd, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            if fcntl is not None:
-                fcntl.flock(self._fd, fcntl.LOCK_UN)
+        return slab.held(self._fd)
 
     def close(self) -> None:
         """The file's name goes (the pool, as it stops); the mappings go with their processes."""
@@ -127,10 +115,7 @@ class Claims:
 
 def _remove(path: str, owner: int) -> None:
     if os.getpid() == owner:   # never from a forked worker's copy of the object
-        try:
-            os.unlink(path)
-        except FileNotFoundError:
-            pass
+        slab.remove(path)
 
 
 class Located:

@@ -14,6 +14,7 @@ import os
 import sys
 import tempfile
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,26 @@ def _directory() -> str:
 def named(kind: str = '') -> tuple[int, str]:
     """A new empty file, open, named as remove_stale reads names: PREFIX, this pid, kind, a random part."""
     return tempfile.mkstemp(prefix=f'{PREFIX}{os.getpid()}-{kind}', dir=_directory())
+
+
+@contextmanager
+def held(fd: int):
+    """An exclusive flock of fd for the block: the kernel lets it go if the process dies in it."""
+    if fcntl is not None:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+    try:
+        yield
+    finally:
+        if fcntl is not None:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+
+
+def remove(path: str) -> None:
+    """The name goes, if it is still there."""
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
 
 
 @dataclass(frozen=True)
@@ -285,10 +306,7 @@ def _unused(mapping: mmap.mmap) -> bool:
 
 def release(spec: SlabSpec) -> None:
     """The name goes; the memory stays while any array still maps it."""
-    try:
-        os.unlink(spec.path)
-    except FileNotFoundError:
-        pass
+    remove(spec.path)
     fd = _open.pop(spec.token, None)
     if fd is not None:
         os.close(fd)
